@@ -1,0 +1,204 @@
+//! Applying a daemon's real-time settings at process start: CPU affinity and scheduling policy of
+//! the loop thread, locked memory, a pre-faulted stack.
+//!
+//! Where the process lacks the privilege (no CAP_SYS_NICE and no RLIMIT_RTPRIO, no CAP_IPC_LOCK
+//! and a finite RLIMIT_MEMLOCK) the setting is skipped and the outcome says so, so the caller can
+//! warn once and run best-effort rather than fail.
+
+use crate::model::{DaemonConfig, SchedPolicy};
+
+/// What the process is allowed to do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Privileges {
+    /// CAP_SYS_NICE is effective (any SCHED_FIFO priority).
+    pub sys_nice: bool,
+    /// CAP_IPC_LOCK is effective (unlimited locked memory).
+    pub ipc_lock: bool,
+    /// The soft RLIMIT_RTPRIO: highest SCHED_FIFO priority allowed without CAP_SYS_NICE.
+    pub rtprio_limit: u64,
+    /// The soft RLIMIT_MEMLOCK in bytes (`u64::MAX` = unlimited).
+    pub memlock_limit: u64,
+}
+
+impl Privileges {
+    /// True when SCHED_FIFO at `priority` is allowed.
+    pub fn may_fifo(&self, priority: u8) -> bool {
+        self.sys_nice || self.rtprio_limit >= u64::from(priority)
+    }
+
+    /// True when `mlockall(MCL_CURRENT | MCL_FUTURE)` cannot run out of locked memory.
+    pub fn may_lock_all(&self) -> bool {
+        self.ipc_lock || self.memlock_limit == u64::MAX
+    }
+}
+
+/// Reads the process's capabilities and limits.
+pub fn privileges() -> Privileges {
+    let cap_eff = std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("CapEff:"))
+                .and_then(|hex| u64::from_str_radix(hex.trim(), 16).ok())
+        })
+        .unwrap_or(0);
+    const CAP_IPC_LOCK: u32 = 14;
+    const CAP_SYS_NICE: u32 = 23;
+    Privileges {
+        sys_nice: cap_eff & (1 << CAP_SYS_NICE) != 0,
+        ipc_lock: cap_eff & (1 << CAP_IPC_LOCK) != 0,
+        rtprio_limit: soft_limit(libc::RLIMIT_RTPRIO),
+        memlock_limit: soft_limit(libc::RLIMIT_MEMLOCK),
+    }
+}
+
+fn soft_limit(resource: libc::__rlimit_resource_t) -> u64 {
+    let mut lim = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
+    // SAFETY: `lim` is a valid, writable rlimit for the duration of the call.
+    if unsafe { libc::getrlimit(resource, &mut lim) } != 0 {
+        return 0;
+    }
+    if lim.rlim_cur == libc::RLIM_INFINITY { u64::MAX } else { lim.rlim_cur }
+}
+
+/// What of a daemon's real-time settings is in force.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RtOutcome {
+    /// The loop thread runs under SCHED_FIFO.
+    pub fifo: bool,
+    /// The loop thread is pinned to the configured CPUs.
+    pub affinity: bool,
+    /// Memory is locked.
+    pub mlock: bool,
+    /// Each configured setting that was not applied, and why.
+    pub shortfalls: Vec<String>,
+}
+
+impl RtOutcome {
+    /// One line for a person, or `None` when everything configured is in force.
+    pub fn warning(&self) -> Option<String> {
+        if self.shortfalls.is_empty() {
+            None
+        } else {
+            Some(format!(
+                "running without full real-time privileges (best-effort): {}; run as root or grant CAP_SYS_NICE and CAP_IPC_LOCK (or RLIMIT_RTPRIO / RLIMIT_MEMLOCK) for deterministic timing",
+                self.shortfalls.join("; ")
+            ))
+        }
+    }
+}
+
+/// Applies the CPU set and scheduling policy to the calling thread (call it on the loop thread).
+pub fn apply_thread_settings(daemon: &DaemonConfig, outcome: &mut RtOutcome) {
+    let privs = privileges();
+    if !daemon.cpus.is_empty() {
+        match set_affinity(&daemon.cpus) {
+            Ok(()) => outcome.affinity = true,
+            Err(e) => outcome.shortfalls.push(format!("CPU affinity {:?} not applied ({e})", daemon.cpus)),
+        }
+    }
+    match daemon.sched {
+        SchedPolicy::Other => {}
+        SchedPolicy::Fifo if !privs.may_fifo(daemon.priority) => outcome.shortfalls.push(format!(
+            "SCHED_FIFO priority {} not allowed (no CAP_SYS_NICE, RLIMIT_RTPRIO = {}), using SCHED_OTHER",
+            daemon.priority, privs.rtprio_limit
+        )),
+        SchedPolicy::Fifo => match set_fifo(daemon.priority) {
+            Ok(()) => outcome.fifo = true,
+            Err(e) => outcome.shortfalls.push(format!("SCHED_FIFO priority {} failed ({e}), using SCHED_OTHER", daemon.priority)),
+        },
+    }
+}
+
+/// Locks all current and future memory, if the daemon asks for it and the process may.
+///
+/// Without the privilege it does nothing: with a finite RLIMIT_MEMLOCK, `MCL_FUTURE` would make
+/// later shared-memory mappings fail once the limit is reached, which is worse than paging.
+pub fn lock_memory(daemon: &DaemonConfig, outcome: &mut RtOutcome) {
+    if !daemon.lock_memory {
+        return;
+    }
+    let privs = privileges();
+    if !privs.may_lock_all() {
+        outcome.shortfalls.push(format!(
+            "memory not locked (no CAP_IPC_LOCK, RLIMIT_MEMLOCK = {} bytes)",
+            privs.memlock_limit
+        ));
+        return;
+    }
+    // SAFETY: mlockall takes only flags and has no memory-safety preconditions.
+    if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
+        outcome.mlock = true;
+    } else {
+        outcome.shortfalls.push(format!("mlockall failed ({})", std::io::Error::last_os_error()));
+    }
+}
+
+/// Touches `bytes` of the calling thread's stack so its pages are mapped (and, after `mlockall`,
+/// locked) before the loop starts, instead of faulting in on the first deep call inside a tick.
+pub fn prefault_stack(bytes: usize) {
+    const CHUNK: usize = 4096;
+    fn touch(remaining: usize) {
+        let mut page = [0u8; CHUNK];
+        std::hint::black_box(&mut page);
+        if remaining > CHUNK {
+            touch(remaining - CHUNK);
+        }
+        std::hint::black_box(&page);
+    }
+    touch(bytes);
+}
+
+fn set_affinity(cpus: &[usize]) -> std::io::Result<()> {
+    // SAFETY: cpu_set_t is plain data; an all-zero value is the empty set.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    for &cpu in cpus {
+        // SAFETY: `set` is a valid cpu_set_t; CPU_SET ignores indices beyond its capacity.
+        unsafe { libc::CPU_SET(cpu, &mut set) };
+    }
+    // SAFETY: `set` lives across the call; pid 0 = the calling thread.
+    let rc = unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) };
+    if rc == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
+}
+
+fn set_fifo(priority: u8) -> std::io::Result<()> {
+    let param = libc::sched_param { sched_priority: i32::from(priority) };
+    // SAFETY: `param` lives across the call; pid 0 = the calling thread.
+    let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+    if rc == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
+}
+
+/// The calling thread's scheduling policy (for tests and status).
+pub fn current_policy() -> i32 {
+    // SAFETY: no preconditions; pid 0 = the calling thread.
+    unsafe { libc::sched_getscheduler(0) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_process_without_privileges_gets_a_warning_not_an_error() {
+        let outcome = RtOutcome {
+            shortfalls: vec!["SCHED_FIFO priority 40 not allowed".into()],
+            ..Default::default()
+        };
+        let w = outcome.warning().expect("a shortfall must warn");
+        assert!(w.contains("best-effort") && w.contains("SCHED_FIFO"), "{w}");
+        assert_eq!(RtOutcome::default().warning(), None);
+    }
+
+    #[test]
+    fn fifo_is_allowed_by_rtprio_limit_alone() {
+        let p = Privileges { sys_nice: false, ipc_lock: false, rtprio_limit: 50, memlock_limit: 65536 };
+        assert!(p.may_fifo(50));
+        assert!(!p.may_fifo(51));
+        assert!(!p.may_lock_all());
+    }
+
+    #[test]
+    fn prefaulting_the_stack_returns() {
+        prefault_stack(64 * 1024);
+    }
+}

@@ -1,0 +1,20 @@
+//! What each bica process is configured to be, and applying it at process start.
+//!
+//! One TOML document configures the whole system. An embedded default (`default.toml`) makes the
+//! system runnable with nothing on disk; a user file is merged over it key by key, so it only
+//! needs the keys it changes. Loading validates everything up front: an invalid configuration is
+//! refused whole, with errors naming the file, the key path, the problem and what is allowed.
+
+pub mod apply;
+pub mod error;
+pub mod load;
+pub mod model;
+mod validate;
+
+pub use apply::{RtOutcome, apply_thread_settings, lock_memory, prefault_stack, privileges};
+pub use error::{ConfigError, Problem};
+pub use load::{DEFAULT_TOML, load, load_default, load_str};
+pub use model::{
+    DaemonConfig, IpcConfig, OverrunPolicy, RestartPolicy, SchedPolicy, StreamConfig,
+    SupervisorConfig, SystemConfig,
+};

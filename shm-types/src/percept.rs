@@ -1,0 +1,63 @@
+//! What perception hands the limbic system: objects, the partner's gesture, speech and attention
+//! (thesis chapter 3 and section 4.2.1). Later issues fill the producers; the layout is fixed here.
+
+use bytemuck::{Pod, Zeroable};
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::header::FrameHeader;
+
+/// Objects one percept can carry.
+pub const MAX_OBJECTS: usize = 8;
+/// "No class / no label" in the id fields.
+pub const NONE: u32 = u32::MAX;
+
+/// One object found by blob analysis in the region of interest (thesis 3.3.2.1).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable, ZeroCopySend)]
+pub struct ObjectPercept {
+    /// Colour feature [r, g, b], 0..1.
+    pub colour: [f32; 3],
+    /// Shape feature [dx, dy, dx/dy] in pixels and their ratio.
+    pub shape: [f32; 3],
+    /// Location: image x, y (pixels) and depth z (metres).
+    pub location: [f32; 3],
+    /// Recognised colour class, or [`NONE`].
+    pub colour_class: u32,
+    /// Recognised shape class, or [`NONE`].
+    pub shape_class: u32,
+    /// Classifier confidence of the two classes, 0..1.
+    pub confidence: f32,
+}
+
+/// One perception result.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+pub struct PerceptFrame {
+    /// The common header.
+    pub header: FrameHeader,
+    /// `seq` of the Kinect frame this percept was computed from.
+    pub source_seq: u64,
+    /// Objects; the first `object_count` are valid.
+    pub objects: [ObjectPercept; MAX_OBJECTS],
+    /// Valid entries of `objects`.
+    pub object_count: u32,
+    /// Recognised postural gesture of the partner, or [`NONE`] (thesis 4.2.1).
+    pub gesture: u32,
+    /// Error of the recognised gesture (larger = worse).
+    pub gesture_error: f32,
+    /// Partner's response time to the last request, seconds.
+    pub response_time_s: f32,
+    /// Partner's hand-pointing angle and head direction (radians): [pointing, head yaw, head pitch].
+    pub pointing: [f32; 3],
+    /// Recognised spoken word, or [`NONE`] (thesis 3.3.2.3).
+    pub spoken_label: u32,
+    /// 1 when the recognised object equals the spoken label (the TF event bit), else 0.
+    pub tf_event: u32,
+    /// Joint-attention pointing error x_r^h (eq 3.3), metres, [x, y].
+    pub pointing_error: [f32; 2],
+    /// Windowed performance p (eq 3.4).
+    pub performance: f32,
+}
+crate::impl_frame!(PerceptFrame, "bica.PerceptFrame", 1);
+crate::assert_frame_size!(ObjectPercept, 48);
+crate::assert_frame_size!(PerceptFrame, 32 + 8 + 8 * 48 + 48);

@@ -1,0 +1,56 @@
+//! Commands to and states from the Bioloid's 18 AX-12A servos. Values are in the servo's own
+//! units (AX-12A control table), so the motor daemon writes them to the bus without conversion.
+
+use bytemuck::{Pod, Zeroable};
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::header::FrameHeader;
+
+/// Servos on the Bioloid humanoid.
+pub const SERVO_COUNT: usize = 18;
+
+/// Goals for every servo, written as one synchronised bus write.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+pub struct ServoCommands {
+    /// The common header.
+    pub header: FrameHeader,
+    /// Goal position, 0..1023 (0..300 degrees).
+    pub goal_position: [u16; SERVO_COUNT],
+    /// Moving speed, 0..1023 (0 = as fast as possible).
+    pub moving_speed: [u16; SERVO_COUNT],
+    /// Torque limit, 0..1023.
+    pub torque_limit: [u16; SERVO_COUNT],
+    /// 1 = torque on, 0 = limp.
+    pub torque_enable: [u8; SERVO_COUNT],
+    /// Reserved, zero.
+    pub reserved: [u8; 10],
+}
+crate::impl_frame!(ServoCommands, "bica.ServoCommands", 1);
+crate::assert_frame_size!(ServoCommands, 32 + 3 * 36 + 18 + 10);
+
+/// What the servos reported in one bus read.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+pub struct ServoStates {
+    /// The common header.
+    pub header: FrameHeader,
+    /// Present position, 0..1023.
+    pub present_position: [u16; SERVO_COUNT],
+    /// Present speed, AX-12A encoding (bit 10 = direction).
+    pub present_speed: [u16; SERVO_COUNT],
+    /// Present load, AX-12A encoding (bit 10 = direction).
+    pub present_load: [u16; SERVO_COUNT],
+    /// Supply voltage, 0.1 V units.
+    pub voltage: [u8; SERVO_COUNT],
+    /// Internal temperature, degrees Celsius.
+    pub temperature: [u8; SERVO_COUNT],
+    /// Error byte of the last status packet (AX-12A error bits).
+    pub error: [u8; SERVO_COUNT],
+    /// 1 when the servo answered in this read, 0 when it timed out.
+    pub responded: [u8; SERVO_COUNT],
+    /// Reserved, zero.
+    pub reserved: [u8; 4],
+}
+crate::impl_frame!(ServoStates, "bica.ServoStates", 1);
+crate::assert_frame_size!(ServoStates, 32 + 3 * 36 + 4 * 18 + 4);
