@@ -1,1 +1,14 @@
+//! bica's benchmarks.
+//!
+//! - [`ticks`]: the tick-latency harness behind `bica bench ticks` (the cyclictest method: a loop
+//!   under the runtime next to a bare `clock_nanosleep` loop, under load, in one run).
+//! - [`load`]: the harness's second process, publishing Kinect-sized and 64 B frames at 30 Hz and
+//!   burning CPU.
+//! - [`hgrm`]: HdrHistogram's percentile-distribution text format.
+//! - [`plot`]: the latency picture.
 
+pub mod hgrm;
+pub mod load;
+pub mod plot;
+pub mod probe;
+pub mod ticks;

@@ -1,1 +1,6 @@
+//! The robot's hardware behind interfaces the daemons use, each with a simulated stand-in so the
+//! system runs where the hardware is absent (CI, a developer's laptop).
+//!
+//! - [`kinect`]: the Kinect v1 on the robot's head (RGB-D, skeletons, audio, tilt).
 
+pub mod kinect;

@@ -1,0 +1,453 @@
+//! The tick-latency harness (`bica bench ticks`).
+//!
+//! In one run on this machine's cores, side by side (the cyclictest method):
+//! - a loop under the runtime ([`bica_runtime::PeriodicLoop`], with its statistics hand-over);
+//! - a bare `clock_nanosleep(TIMER_ABSTIME)` loop, the baseline;
+//!
+//! both at the same period and priority on the same CPU, half a period apart so they never wake
+//! together, while a second process ([`crate::load`]) publishes 1.5 MB frames at 30 Hz and burns
+//! CPU. A third thread receives the load's 64 B and 1.5 MB frames and records their
+//! publish-to-receive latency: with zero-copy transport the two are about the same.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, anyhow};
+use hdrhistogram::Histogram;
+use iceoryx2::prelude::*;
+use serde::Serialize;
+
+use bica_rt_config::{DaemonConfig, OverrunPolicy, RtOutcome, SchedPolicy, SystemConfig};
+use bica_runtime::clock::{now_ns, sleep_until_ns};
+use bica_runtime::ipc::{Ipc, Svc};
+use bica_runtime::periodic::{LiveCounters, PeriodicLoop};
+use bica_runtime::stats::{MAX_TRACKABLE_NS, TickStats, stats_channel};
+use bica_shm_types::KinectFrame;
+
+use crate::probe::SmallProbe;
+
+/// Options of `bica bench ticks`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct TicksArgs {
+    /// Length of the measurement.
+    #[arg(long, default_value_t = 20.0)]
+    pub seconds: f64,
+    /// Period of both loops, microseconds.
+    #[arg(long, default_value_t = 1000)]
+    pub period_us: u64,
+    /// SCHED_FIFO priority of both loops (1-99); without the privilege both run SCHED_OTHER.
+    #[arg(long, default_value_t = 80)]
+    pub priority: u8,
+    /// CPU both loops are pinned to (default: the last one).
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Share of each core the load process keeps busy, 0-100.
+    #[arg(long, default_value_t = 50)]
+    pub burn_percent: u8,
+    /// Directory for the .hgrm histograms and the plot.
+    #[arg(long, default_value = "target/bench-ticks")]
+    pub out: PathBuf,
+    /// Print every figure as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Percentiles of one latency distribution, microseconds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Figures {
+    pub count: u64,
+    pub p50_us: f64,
+    pub p90_us: f64,
+    pub p99_us: f64,
+    pub p999_us: f64,
+    pub max_us: f64,
+}
+
+impl Figures {
+    fn of(h: &Histogram<u64>) -> Self {
+        let us = |q: f64| if h.is_empty() { 0.0 } else { h.value_at_quantile(q) as f64 / 1_000.0 };
+        Self { count: h.len(), p50_us: us(0.5), p90_us: us(0.9), p99_us: us(0.99), p999_us: us(0.999), max_us: h.max() as f64 / 1_000.0 }
+    }
+}
+
+/// One loop's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopResult {
+    pub wake: Figures,
+    pub deadline_misses: u64,
+    pub missed_periods: u64,
+}
+
+/// Everything the harness measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub seconds: f64,
+    pub period_us: u64,
+    pub cpu: usize,
+    pub fifo: bool,
+    pub priority: u8,
+    pub burn_percent: u8,
+    pub runtime: LoopResult,
+    pub baseline: LoopResult,
+    /// runtime / baseline at each percentile.
+    pub ratio: Ratios,
+    pub transport_small: Figures,
+    pub transport_large: Figures,
+    pub small_bytes: usize,
+    pub large_bytes: usize,
+    /// large p50 / small p50.
+    pub transport_p50_ratio: f64,
+    /// Frames received out of order (must be 0).
+    pub out_of_order: u64,
+    pub load_exit: String,
+    pub files: Vec<String>,
+}
+
+/// runtime / baseline per percentile.
+#[derive(Debug, Clone, Serialize)]
+pub struct Ratios {
+    pub p50: f64,
+    pub p90: f64,
+    pub p99: f64,
+    pub p999: f64,
+    pub max: f64,
+}
+
+fn ratio(a: f64, b: f64) -> f64 {
+    if b > 0.0 { a / b } else { f64::NAN }
+}
+
+fn histogram() -> Histogram<u64> {
+    Histogram::new_with_bounds(1, MAX_TRACKABLE_NS, 3).expect("constant bounds")
+}
+
+/// Runs the harness and prints its report.
+pub fn run(config: &SystemConfig, config_file: Option<&Path>, args: &TicksArgs) -> anyhow::Result<Report> {
+    if !(args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 3600.0) {
+        anyhow::bail!("--seconds must be within (0, 3600], got {}", args.seconds);
+    }
+    if args.period_us == 0 || args.period_us > 1_000_000 {
+        anyhow::bail!("--period-us must be within 1..=1000000, got {}", args.period_us);
+    }
+    if !(1..=99).contains(&args.priority) {
+        anyhow::bail!("--priority must be within 1..=99, got {}", args.priority);
+    }
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cpu = args.cpu.unwrap_or(cpus - 1);
+    if cpu >= cpus {
+        anyhow::bail!("--cpu {cpu} does not exist (this machine has {cpus} CPUs: 0..={})", cpus - 1);
+    }
+    let prefix = format!("bicabench{}_", std::process::id());
+    let mut ipc_cfg = config.ipc.clone();
+    ipc_cfg.prefix = prefix.clone();
+
+    let loop_cfg = DaemonConfig {
+        period_us: args.period_us,
+        cpus: vec![cpu],
+        sched: SchedPolicy::Fifo,
+        priority: args.priority,
+        lock_memory: true,
+        ..placeholder()
+    };
+    let mut outcome = RtOutcome::default();
+    bica_rt_config::lock_memory(&loop_cfg, &mut outcome);
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let period = args.period_us * 1_000;
+
+    // 1. The transport receiver, before the load starts publishing.
+    let (ready_tx, ready_rx) = crossbeam_channel::bounded(1);
+    let receiver = {
+        let (config, ipc_cfg, stop) = (config.clone(), ipc_cfg.clone(), stop.clone());
+        let priority = args.priority.saturating_sub(10).max(1);
+        std::thread::Builder::new().name("transport-rx".into()).spawn(move || {
+            receive_transport(&config, &ipc_cfg, priority, &stop, ready_tx)
+        })?
+    };
+    ready_rx.recv_timeout(Duration::from_secs(10)).context("the transport receiver did not start")?.map_err(|e: String| anyhow!(e))?;
+
+    // 2. The load process.
+    let mut load = spawn_load(config_file, args, &prefix)?;
+    std::thread::sleep(Duration::from_millis(300));
+
+    // 3. Both loops, on one CPU, half a period apart.
+    let start = now_ns() + 50_000_000;
+    let live = Arc::new(LiveCounters::default());
+    let (stats_tx, stats_rx) = stats_channel();
+    let (events_tx, _events_rx) = crossbeam_channel::bounded(1024);
+    let runtime_loop = {
+        let (cfg, stop, live) = (loop_cfg.clone(), stop.clone(), live.clone());
+        std::thread::Builder::new().name("rt-runtime".into()).spawn(move || {
+            let mut outcome = RtOutcome::default();
+            bica_rt_config::apply_thread_settings(&cfg, &mut outcome);
+            bica_rt_config::prefault_stack(256 * 1024);
+            let mut l = PeriodicLoop::new(period, period, OverrunPolicy::Skip, 50_000_000, stats_tx, events_tx, live, stop);
+            let mut work = 0u64;
+            let r = l.run::<std::convert::Infallible>(start, |t| {
+                work = work.wrapping_add(t.index);
+                Ok(())
+            });
+            std::hint::black_box(work);
+            (r.is_ok(), outcome)
+        })?
+    };
+    let baseline_loop = {
+        let (cfg, stop) = (loop_cfg.clone(), stop.clone());
+        std::thread::Builder::new().name("rt-baseline".into()).spawn(move || {
+            let mut outcome = RtOutcome::default();
+            bica_rt_config::apply_thread_settings(&cfg, &mut outcome);
+            bica_rt_config::prefault_stack(256 * 1024);
+            let mut h = histogram();
+            let (mut misses, mut skipped) = (0u64, 0u64);
+            let mut next = start + period / 2;
+            while !stop.load(Ordering::Relaxed) {
+                sleep_until_ns(next);
+                let woke = now_ns();
+                h.saturating_record((woke - next.min(woke)).min(MAX_TRACKABLE_NS));
+                let end = now_ns();
+                if end > next + period {
+                    misses += 1;
+                }
+                next += period;
+                if end >= next {
+                    let k = (end - next) / period + 1;
+                    next += k * period;
+                    skipped += k;
+                }
+            }
+            (h, misses, skipped)
+        })?
+    };
+
+    // 4. Wait, folding the runtime loop's statistics like a daemon's housekeeping does.
+    let mut runtime_stats = TickStats::new();
+    let began = Instant::now();
+    let length = Duration::from_secs_f64(args.seconds);
+    let mut last_progress = Instant::now();
+    while began.elapsed() < length {
+        std::thread::sleep(Duration::from_millis(50));
+        stats_rx.drain_into(&mut runtime_stats);
+        if !args.json && last_progress.elapsed() >= Duration::from_secs(1) {
+            last_progress = Instant::now();
+            eprint!("\rbench ticks: {:>4.0}/{:.0} s, {} ticks", began.elapsed().as_secs_f64(), args.seconds, live.ticks.load(Ordering::Relaxed));
+        }
+    }
+    if !args.json {
+        eprintln!();
+    }
+    stop.store(true, Ordering::Relaxed);
+    let (runtime_ok, loop_outcome) = runtime_loop.join().map_err(|_| anyhow!("the runtime loop panicked"))?;
+    let (baseline_h, baseline_misses, baseline_skipped) = baseline_loop.join().map_err(|_| anyhow!("the baseline loop panicked"))?;
+    stats_rx.drain_into(&mut runtime_stats);
+    let transport = receiver.join().map_err(|_| anyhow!("the transport receiver panicked"))?.map_err(|e| anyhow!(e))?;
+    let load_exit = finish_load(&mut load, Duration::from_secs(5));
+    if !runtime_ok {
+        anyhow::bail!("the runtime loop ended with an error");
+    }
+    let mut shortfalls = outcome.shortfalls;
+    shortfalls.extend(loop_outcome.shortfalls.iter().cloned());
+    if !shortfalls.is_empty() {
+        tracing::warn!("{}", RtOutcome { shortfalls, ..Default::default() }.warning().unwrap_or_default());
+    }
+
+    // 5. Report.
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let mut files = Vec::new();
+    for (name, h) in [
+        ("runtime", &runtime_stats.wake),
+        ("baseline", &baseline_h),
+        ("transport-64B", &transport.small),
+        ("transport-1.5MB", &transport.large),
+    ] {
+        let path = args.out.join(format!("{name}.hgrm"));
+        std::fs::write(&path, crate::hgrm::percentile_distribution(h)).with_context(|| format!("writing {}", path.display()))?;
+        files.push(path.display().to_string());
+    }
+    let plot_path = args.out.join("ticks.png");
+    match crate::plot::draw(&plot_path, &runtime_stats.wake, &baseline_h, &transport.small, &transport.large, args.period_us) {
+        Ok(()) => files.push(plot_path.display().to_string()),
+        Err(e) => tracing::warn!("no plot: {e:#}"),
+    }
+
+    let (rt, base) = (Figures::of(&runtime_stats.wake), Figures::of(&baseline_h));
+    let (small, large) = (Figures::of(&transport.small), Figures::of(&transport.large));
+    let report = Report {
+        seconds: args.seconds,
+        period_us: args.period_us,
+        cpu,
+        fifo: loop_outcome.fifo,
+        priority: args.priority,
+        burn_percent: args.burn_percent,
+        ratio: Ratios {
+            p50: ratio(rt.p50_us, base.p50_us),
+            p90: ratio(rt.p90_us, base.p90_us),
+            p99: ratio(rt.p99_us, base.p99_us),
+            p999: ratio(rt.p999_us, base.p999_us),
+            max: ratio(rt.max_us, base.max_us),
+        },
+        runtime: LoopResult { wake: rt, deadline_misses: runtime_stats.misses, missed_periods: runtime_stats.missed_periods },
+        baseline: LoopResult { wake: base, deadline_misses: baseline_misses, missed_periods: baseline_skipped },
+        transport_p50_ratio: ratio(large.p50_us, small.p50_us),
+        transport_small: small,
+        transport_large: large,
+        small_bytes: std::mem::size_of::<SmallProbe>(),
+        large_bytes: std::mem::size_of::<KinectFrame>(),
+        out_of_order: transport.out_of_order,
+        load_exit,
+        files,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print_report(&report, &runtime_stats.wake, &baseline_h);
+    }
+    Ok(report)
+}
+
+fn print_report(r: &Report, runtime: &Histogram<u64>, baseline: &Histogram<u64>) {
+    println!(
+        "bica bench ticks: {} s, {} us period, CPU {}, {} priority {}, load process at {}% per core + 30 Hz 1.5 MB frames",
+        r.seconds, r.period_us, r.cpu, if r.fifo { "SCHED_FIFO" } else { "SCHED_OTHER (no RT privilege)" }, r.priority, r.burn_percent
+    );
+    println!("\nwake-up latency (us)   count      p50      p90      p99    p99.9      max   misses  skipped");
+    for (name, l) in [("runtime loop", &r.runtime), ("bare baseline", &r.baseline)] {
+        let w = &l.wake;
+        println!("{name:<20} {:>7} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>8} {:>8}", w.count, w.p50_us, w.p90_us, w.p99_us, w.p999_us, w.max_us, l.deadline_misses, l.missed_periods);
+    }
+    let q = &r.ratio;
+    println!("{:<20} {:>7} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2}", "ratio runtime/base", "", q.p50, q.p90, q.p99, q.p999, q.max);
+    println!("\ncross-process transport (us)  count      p50      p90      p99    p99.9      max");
+    for (name, f) in [(format!("{} B frame", r.small_bytes), &r.transport_small), (format!("{} B frame", r.large_bytes), &r.transport_large)] {
+        println!("{name:<28} {:>6} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1}", f.count, f.p50_us, f.p90_us, f.p99_us, f.p999_us, f.max_us);
+    }
+    println!("\nruntime p99 / baseline p99 = {:.2} (target <= 1.5)", q.p99);
+    println!("1.5 MB p50 / 64 B p50      = {:.2} (target <= 2.0)", r.transport_p50_ratio);
+    println!("frames out of order: {}; load process: {}", r.out_of_order, r.load_exit);
+    println!("\nruntime loop, percentile distribution:\n{}", crate::hgrm::percentile_distribution(runtime));
+    println!("bare baseline, percentile distribution:\n{}", crate::hgrm::percentile_distribution(baseline));
+    println!("files: {}", r.files.join(", "));
+}
+
+fn spawn_load(config_file: Option<&Path>, args: &TicksArgs, prefix: &str) -> anyhow::Result<Child> {
+    let exe = std::env::current_exe().context("locating the bica binary")?;
+    let mut cmd = Command::new(exe);
+    if let Some(f) = config_file {
+        cmd.arg("--config").arg(f);
+    }
+    cmd.args(["bench", "load", "--prefix", prefix])
+        .arg("--seconds")
+        .arg(format!("{}", args.seconds + 1.0))
+        .arg("--burn-percent")
+        .arg(args.burn_percent.to_string());
+    cmd.spawn().context("starting the load process")
+}
+
+fn finish_load(child: &mut Child, grace: Duration) -> String {
+    let until = Instant::now() + grace;
+    loop {
+        match child.try_wait() {
+            Ok(Some(s)) if s.success() => return "exited cleanly".into(),
+            Ok(Some(s)) => return format!("failed: {s}"),
+            Ok(None) if Instant::now() < until => std::thread::sleep(Duration::from_millis(20)),
+            _ => {
+                // SAFETY: kill() on our own unreaped child with a valid signal.
+                unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+                let _ = child.wait();
+                return "stopped by the harness".into();
+            }
+        }
+    }
+}
+
+struct Transport {
+    small: Histogram<u64>,
+    large: Histogram<u64>,
+    out_of_order: u64,
+}
+
+fn receive_transport(
+    config: &SystemConfig,
+    ipc_cfg: &bica_rt_config::IpcConfig,
+    priority: u8,
+    stop: &AtomicBool,
+    ready: crossbeam_channel::Sender<Result<(), String>>,
+) -> Result<Transport, String> {
+    let setup = || -> anyhow::Result<_> {
+        let rx_cfg = DaemonConfig { cpus: vec![], sched: SchedPolicy::Fifo, priority, ..placeholder() };
+        let mut outcome = RtOutcome::default();
+        bica_rt_config::apply_thread_settings(&rx_cfg, &mut outcome);
+        let ipc = Ipc::new(ipc_cfg, "bench-rx")?;
+        let small = config.stream("bench_small").context("no [streams.bench_small]")?;
+        let large = config.stream("bench_large").context("no [streams.bench_large]")?;
+        Ok((ipc.subscriber::<SmallProbe>(small)?, ipc.subscriber::<KinectFrame>(large)?, ipc.listener(small)?, ipc.listener(large)?, ipc))
+    };
+    let (mut small_sub, mut large_sub, small_l, large_l, _ipc) = match setup() {
+        Ok(v) => {
+            let _ = ready.send(Ok(()));
+            v
+        }
+        Err(e) => {
+            let msg = format!("transport receiver: {e:#}");
+            let _ = ready.send(Err(msg.clone()));
+            return Err(msg);
+        }
+    };
+    let waitset = WaitSetBuilder::new().signal_handling_mode(SignalHandlingMode::Disabled).create::<Svc>().map_err(|e| format!("{e:?}"))?;
+    let g_small = waitset.attach_notification(&small_l).map_err(|e| format!("{e:?}"))?;
+    let g_large = waitset.attach_notification(&large_l).map_err(|e| format!("{e:?}"))?;
+    let mut t = Transport { small: histogram(), large: histogram(), out_of_order: 0 };
+    let (mut last_small, mut last_large) = (0u64, 0u64);
+    while !stop.load(Ordering::Relaxed) {
+        let _ = waitset.wait_and_process_once_with_timeout(
+            |id| {
+                if id.has_event_from(&g_small) {
+                    let _ = small_l.try_wait(|_| {});
+                    while let Ok(Some(s)) = small_sub.receive() {
+                        let now = now_ns();
+                        let h = s.payload().header;
+                        t.small.saturating_record(now.saturating_sub(h.published_ns).max(1));
+                        if h.seq <= last_small {
+                            t.out_of_order += 1;
+                        }
+                        last_small = h.seq;
+                    }
+                }
+                if id.has_event_from(&g_large) {
+                    let _ = large_l.try_wait(|_| {});
+                    while let Ok(Some(s)) = large_sub.receive() {
+                        let now = now_ns();
+                        let h = s.payload().header;
+                        t.large.saturating_record(now.saturating_sub(h.published_ns).max(1));
+                        if h.seq <= last_large {
+                            t.out_of_order += 1;
+                        }
+                        last_large = h.seq;
+                    }
+                }
+                CallbackProgression::Continue
+            },
+            Duration::from_millis(100),
+        );
+    }
+    Ok(t)
+}
+
+fn placeholder() -> DaemonConfig {
+    DaemonConfig {
+        enabled: true,
+        binary: None,
+        args: vec![],
+        after: vec![],
+        period_us: 1000,
+        deadline_us: None,
+        overrun: OverrunPolicy::Skip,
+        cpus: vec![],
+        sched: SchedPolicy::Other,
+        priority: 0,
+        lock_memory: false,
+        health_period_ms: 100,
+    }
+}

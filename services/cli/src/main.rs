@@ -1,0 +1,124 @@
+//! `bica`: run the system, inspect its configuration, measure it.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+
+use bica_runtime::daemon::{init_logging, load_config};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "bica",
+    version,
+    about = "bica: a brain-inspired cognitive architecture for a social humanoid robot",
+    long_about = "bica runs the robot's perception, limbic and motor daemons as supervised real-time \
+processes that exchange fixed-size frames through iceoryx2 shared memory. Without hardware the \
+simulated world stands in for the Kinect and the servos."
+)]
+struct Cli {
+    /// System configuration, merged over the embedded default (see `bica config show`).
+    #[arg(long, global = true, value_name = "FILE")]
+    config: Option<PathBuf>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Start the supervisor: every enabled daemon, watched and restarted; Ctrl-C stops all in order.
+    Run {
+        /// One JSON object per line on stdout (events, status, summary) instead of the human view.
+        #[arg(long)]
+        json: bool,
+        /// Stop by itself after this many seconds.
+        #[arg(long, value_name = "SECONDS")]
+        duration: Option<f64>,
+    },
+    /// Show or check the configuration.
+    Config {
+        #[command(subcommand)]
+        command: ConfigCommand,
+    },
+    /// Measure the system.
+    Bench {
+        #[command(subcommand)]
+        command: BenchCommand,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum ConfigCommand {
+    /// Print the effective configuration (the embedded default with --config merged over it).
+    Show,
+    /// Validate FILE (merged over the embedded default); exit 1 and list every problem if invalid.
+    Check {
+        /// The file to check.
+        file: PathBuf,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum BenchCommand {
+    /// Tick-latency harness: a 1 kHz loop under the runtime vs a bare clock_nanosleep loop, while
+    /// another process publishes 1.5 MB frames at 30 Hz and burns CPU; plus cross-process
+    /// transport latency of a 64 B and a 1.5 MB frame.
+    Ticks(bica_bench::ticks::TicksArgs),
+    /// The harness's load process (started by `bench ticks`).
+    #[command(hide = true)]
+    Load(bica_bench::load::LoadArgs),
+}
+
+fn main() -> ExitCode {
+    init_logging();
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Run { json, duration } => {
+            let config = load_config(cli.config.as_deref())?;
+            let duration = match duration {
+                Some(s) if !(s.is_finite() && s > 0.0) => anyhow::bail!("--duration must be a positive number of seconds, got {s}"),
+                Some(s) => Some(Duration::from_secs_f64(s)),
+                None => None,
+            };
+            let ok = bica_supervisor::run(config, bica_supervisor::Options { json, duration, exe_dir: None })?;
+            Ok(if ok { ExitCode::SUCCESS } else { ExitCode::from(3) })
+        }
+        Command::Config { command: ConfigCommand::Show } => {
+            let config = load_config(cli.config.as_deref())?;
+            print!("{}", toml::to_string(&config).context("serialising the configuration")?);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Config { command: ConfigCommand::Check { file } } => match bica_rt_config::load(&file) {
+            Ok(_) => {
+                println!("{}: ok", file.display());
+                Ok(ExitCode::SUCCESS)
+            }
+            Err(e) => {
+                eprintln!("{e}");
+                Ok(ExitCode::FAILURE)
+            }
+        },
+        Command::Bench { command: BenchCommand::Ticks(args) } => {
+            let config = load_config(cli.config.as_deref())?;
+            bica_bench::ticks::run(&config, cli.config.as_deref(), &args)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench { command: BenchCommand::Load(args) } => {
+            let config = load_config(cli.config.as_deref())?;
+            bica_bench::load::run(&config, &args)?;
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

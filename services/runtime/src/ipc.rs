@@ -1,0 +1,320 @@
+//! Typed, schema-checked iceoryx2 ports for bica frames.
+//!
+//! A stream is a publish-subscribe service carrying one [`Frame`] type plus an event service of
+//! the same name on which the publisher notifies after every send (what subscribers and deadline
+//! monitors wait on). Each pub-sub service carries the attribute `bica.schema = "<type> v<N>"`;
+//! a process built with another schema of the frame is refused with [`IpcError::SchemaMismatch`]
+//! when it opens the service, and every received frame's header is checked again.
+
+use std::time::Duration;
+
+use iceoryx2::node::{NodeState, NodeView};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
+use iceoryx2::service::attribute::{AttributeKey, AttributeValue};
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+
+use bica_rt_config::{IpcConfig, StreamConfig};
+use bica_shm_types::header::{Frame, producer_id};
+
+use crate::clock::now_ns;
+
+/// The iceoryx2 service flavour bica uses: inter-process, single-threaded ports.
+pub type Svc = ipc::Service;
+
+const SCHEMA_KEY: &str = "bica.schema";
+
+/// Why a port could not be opened or used.
+#[derive(Debug, thiserror::Error)]
+pub enum IpcError {
+    /// The stream was created by a process with another layout of the frame.
+    #[error(
+        "schema mismatch on {service}: this binary speaks {ours}, the running service carries {theirs}; rebuild and restart all bica processes from one version"
+    )]
+    SchemaMismatch {
+        /// The service name.
+        service: String,
+        /// This binary's `<type> v<N>`.
+        ours: String,
+        /// What the service carries (as far as it can be read).
+        theirs: String,
+    },
+    /// Any other iceoryx2 failure, with the operation that failed.
+    #[error("{op} on {service}: {detail}")]
+    Iceoryx {
+        /// What was attempted.
+        op: &'static str,
+        /// The service name (or node name).
+        service: String,
+        /// iceoryx2's error.
+        detail: String,
+    },
+}
+
+fn fail(op: &'static str, service: &str, e: impl std::fmt::Debug) -> IpcError {
+    IpcError::Iceoryx { op, service: service.to_owned(), detail: format!("{e:?}") }
+}
+
+/// The iceoryx2 configuration of a bica system (root directory and name prefix).
+pub fn iceoryx_config(ipc: &IpcConfig) -> Result<iceoryx2::config::Config, IpcError> {
+    let mut config = iceoryx2::config::Config::default();
+    let root = Path::new(ipc.root.as_bytes()).map_err(|e| fail("use ipc.root", &ipc.root, e))?;
+    config.global.set_root_path(&root);
+    config.global.prefix =
+        FileName::new(ipc.prefix.as_bytes()).map_err(|e| fail("use ipc.prefix", &ipc.prefix, e))?;
+    Ok(config)
+}
+
+/// A node of a bica system, through which a process opens its ports.
+pub struct Ipc {
+    node: Node<Svc>,
+    producer: u32,
+}
+
+impl Ipc {
+    /// Creates the node `name` in the system configured by `ipc`. iceoryx2's own signal handling
+    /// is off: bica processes handle SIGINT and SIGTERM themselves.
+    pub fn new(ipc: &IpcConfig, name: &str) -> Result<Self, IpcError> {
+        quiet_iceoryx_logs();
+        let config = iceoryx_config(ipc)?;
+        let node_name = NodeName::new(name).map_err(|e| fail("name node", name, e))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .config(&config)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<Svc>()
+            .map_err(|e| fail("create node", name, e))?;
+        Ok(Self { node, producer: producer_id(name) })
+    }
+
+    /// The underlying iceoryx2 node.
+    pub fn node(&self) -> &Node<Svc> {
+        &self.node
+    }
+
+    /// Removes the resources of every dead node of this system (processes that died without
+    /// cleaning up). Returns how many nodes were cleaned and how many could not be.
+    pub fn cleanup_dead_nodes(&self) -> (u64, u64) {
+        let state = self.node.try_cleanup_dead_nodes();
+        (state.cleanups, state.failed_cleanups)
+    }
+
+    /// A publisher of `T` on `stream`.
+    pub fn publisher<T: Frame>(&self, stream: &StreamConfig) -> Result<FramePublisher<T>, IpcError> {
+        let service = self.pubsub::<T>(stream)?;
+        let publisher = service
+            .publisher_builder()
+            .create()
+            .map_err(|e| fail("create publisher", &stream.service, e))?;
+        let notifier = self
+            .event(stream)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| fail("create notifier", &stream.service, e))?;
+        Ok(FramePublisher { publisher, notifier, seq: 0, producer: self.producer })
+    }
+
+    /// A subscriber of `T` on `stream`.
+    pub fn subscriber<T: Frame>(&self, stream: &StreamConfig) -> Result<FrameSubscriber<T>, IpcError> {
+        let service = self.pubsub::<T>(stream)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(stream.subscriber_buffer)
+            .create()
+            .map_err(|e| fail("create subscriber", &stream.service, e))?;
+        Ok(FrameSubscriber { subscriber, service: stream.service.clone(), rejected: 0 })
+    }
+
+    /// A listener for the "new frame" notifications of `stream`.
+    pub fn listener(&self, stream: &StreamConfig) -> Result<Listener<Svc>, IpcError> {
+        self.event(stream)?
+            .listener_builder()
+            .create()
+            .map_err(|e| fail("create listener", &stream.service, e))
+    }
+
+    fn pubsub<T: Frame>(
+        &self,
+        stream: &StreamConfig,
+    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<Svc, T, ()>, IpcError> {
+        let name = service_name(&stream.service)?;
+        let ours = schema_tag::<T>();
+        let key = AttributeKey::new(SCHEMA_KEY.as_bytes()).map_err(|e| fail("attribute key", &stream.service, e))?;
+        let value = AttributeValue::new(ours.as_bytes()).map_err(|e| fail("attribute value", &stream.service, e))?;
+        let verifier = AttributeVerifier::new()
+            .require(&key, &value)
+            .map_err(|e| fail("attribute", &stream.service, e))?;
+        self.node
+            .service_builder(&name)
+            .publish_subscribe::<T>()
+            .max_publishers(stream.max_publishers)
+            .max_subscribers(stream.max_subscribers)
+            .subscriber_max_buffer_size(stream.subscriber_buffer)
+            .history_size(stream.history)
+            .enable_safe_overflow(true)
+            .open_or_create_with_attributes(&verifier)
+            .map_err(|e| match e {
+                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+                    iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError::IncompatibleTypes
+                    | iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError::IncompatibleAttributes,
+                ) => IpcError::SchemaMismatch {
+                    service: stream.service.clone(),
+                    theirs: self.schema_of(&name).unwrap_or_else(|| "a different frame type".into()),
+                    ours: ours.clone(),
+                },
+                other => fail("open or create service", &stream.service, other),
+            })
+    }
+
+    fn event(
+        &self,
+        stream: &StreamConfig,
+    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<Svc>, IpcError> {
+        let name = service_name(&stream.service)?;
+        self.node
+            .service_builder(&name)
+            .event()
+            .max_notifiers(stream.max_publishers)
+            .max_listeners(stream.max_subscribers + 2)
+            .open_or_create()
+            .map_err(|e| fail("open or create event service", &stream.service, e))
+    }
+
+    /// The schema tag of an existing pub-sub service, read from its attributes.
+    fn schema_of(&self, name: &ServiceName) -> Option<String> {
+        let details = Svc::details(name, self.node.config(), MessagingPattern::PublishSubscribe).ok()??;
+        let key = AttributeKey::new(SCHEMA_KEY.as_bytes()).ok()?;
+        let tag = details.static_details.attributes().key_value(&key, 0)?.to_string();
+        Some(tag)
+    }
+}
+
+/// `"<type> v<schema>"`.
+pub fn schema_tag<T: Frame>() -> String {
+    format!("{} v{}", T::NAME, T::SCHEMA)
+}
+
+fn service_name(name: &str) -> Result<ServiceName, IpcError> {
+    ServiceName::new(name).map_err(|e| fail("name service", name, e))
+}
+
+/// iceoryx2 logs to the console by default; bica keeps it to errors unless `IOX2_LOG_LEVEL`
+/// says otherwise.
+fn quiet_iceoryx_logs() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| set_log_level_from_env_or(LogLevel::Error));
+}
+
+/// Lists the nodes of a system by name: (name, alive). Nodes whose details cannot be read are
+/// left out.
+pub fn list_nodes(ipc: &IpcConfig) -> Result<Vec<(String, bool)>, IpcError> {
+    let config = iceoryx_config(ipc)?;
+    let mut out = Vec::new();
+    Node::<Svc>::list(&config, |state| {
+        let entry = match &state {
+            NodeState::Alive(v) => v.details().as_ref().map(|d| (d.name().to_string(), true)),
+            NodeState::Dead(v) => v.details().as_ref().map(|d| (d.name().to_string(), false)),
+            _ => None,
+        };
+        out.extend(entry);
+        CallbackProgression::Continue
+    })
+    .map_err(|e| fail("list nodes", &ipc.root, e))?;
+    Ok(out)
+}
+
+/// Publishes frames of `T`: writes them into loaned shared memory, stamps the header, sends and
+/// notifies. Never blocks: a slow subscriber loses its oldest frame, not the publisher's time.
+pub struct FramePublisher<T: Frame> {
+    publisher: Publisher<Svc, T, ()>,
+    notifier: Notifier<Svc>,
+    seq: u64,
+    producer: u32,
+}
+
+impl<T: Frame> FramePublisher<T> {
+    /// Loans a frame, zeroes it, lets `fill` write it in place, stamps the header (`seq`,
+    /// `captured_ns`, producer, schema, `published_ns` last) and sends it. Returns its `seq`.
+    /// The frame is never copied: `fill` writes into the shared memory subscribers read.
+    pub fn publish(&mut self, captured_ns: u64, fill: impl FnOnce(&mut T)) -> Result<u64, IpcError> {
+        let mut uninit = self.publisher.loan_uninit().map_err(|e| fail("loan", T::NAME, e))?;
+        // SAFETY: `T: Pod`, so the all-zero bit pattern is a valid `T`; the whole payload is
+        // zeroed before it is treated as initialised.
+        let mut sample = unsafe {
+            uninit.payload_mut().as_mut_ptr().write_bytes(0, 1);
+            uninit.assume_init()
+        };
+        let frame = sample.payload_mut();
+        fill(frame);
+        self.seq += 1;
+        let header = frame.header_mut();
+        header.seq = self.seq;
+        header.captured_ns = captured_ns;
+        header.producer = self.producer;
+        header.schema = T::SCHEMA;
+        header.published_ns = now_ns();
+        sample.send().map_err(|e| fail("send", T::NAME, e))?;
+        self.notifier.notify().map_err(|e| fail("notify", T::NAME, e))?;
+        Ok(self.seq)
+    }
+
+    /// `seq` of the last frame sent (0 before the first).
+    pub fn last_seq(&self) -> u64 {
+        self.seq
+    }
+}
+
+/// A received frame, read in place in shared memory.
+pub type FrameSample<T> = Sample<Svc, T, ()>;
+
+/// Receives frames of `T`, refusing any whose header carries another schema.
+pub struct FrameSubscriber<T: Frame> {
+    subscriber: Subscriber<Svc, T, ()>,
+    service: String,
+    rejected: u64,
+}
+
+impl<T: Frame> FrameSubscriber<T> {
+    /// The next frame, oldest first, or `None` when there is none.
+    pub fn receive(&mut self) -> Result<Option<FrameSample<T>>, IpcError> {
+        loop {
+            let Some(sample) = self.subscriber.receive().map_err(|e| fail("receive", &self.service, e))? else {
+                return Ok(None);
+            };
+            match sample.payload().check_schema() {
+                Ok(()) => return Ok(Some(sample)),
+                Err(e) => {
+                    self.rejected += 1;
+                    if self.rejected == 1 {
+                        return Err(IpcError::SchemaMismatch {
+                            service: self.service.clone(),
+                            ours: schema_tag::<T>(),
+                            theirs: e.to_string(),
+                        });
+                    }
+                }
+            }
+        }
+    }
+
+    /// The newest frame, dropping older ones: what a stage that must never fall behind reads.
+    pub fn latest(&mut self) -> Result<Option<FrameSample<T>>, IpcError> {
+        let mut newest = None;
+        while let Some(s) = self.receive()? {
+            newest = Some(s);
+        }
+        Ok(newest)
+    }
+
+    /// Frames dropped because their header carried another schema.
+    pub fn rejected(&self) -> u64 {
+        self.rejected
+    }
+}
+
+/// How long to wait for iceoryx2 to create a service another process is creating.
+pub const CREATION_TIMEOUT: Duration = Duration::from_secs(1);

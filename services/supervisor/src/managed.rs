@@ -1,0 +1,263 @@
+//! One supervised daemon: its process, what its health says, and its restart state.
+
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+use bica_rt_config::{DaemonConfig, SupervisorConfig};
+use bica_runtime::daemon::SUPERVISED_ENV;
+use bica_shm_types::HealthFrame;
+
+use crate::backoff::Backoff;
+
+/// Where a daemon is in the supervisor's eyes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Not started yet (waiting for its turn or its dependencies).
+    Waiting,
+    /// Started; no health frame yet.
+    Starting,
+    /// Publishing health.
+    Running,
+    /// Died or hung; waiting out the back-off before a restart.
+    Backoff,
+    /// Out of restarts.
+    Failed,
+    /// Stopped at shutdown.
+    Stopped,
+}
+
+impl Phase {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Phase::Waiting => "waiting",
+            Phase::Starting => "starting",
+            Phase::Running => "running",
+            Phase::Backoff => "backoff",
+            Phase::Failed => "failed",
+            Phase::Stopped => "stopped",
+        }
+    }
+}
+
+/// How a daemon ended at shutdown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ended {
+    /// Exited by itself after SIGTERM.
+    Clean(Option<i32>),
+    /// Needed SIGKILL after the stop deadline.
+    Killed,
+}
+
+pub struct Managed {
+    pub name: String,
+    pub config: DaemonConfig,
+    program: PathBuf,
+    pub phase: Phase,
+    pub child: Option<Child>,
+    pub pid: Option<u32>,
+    pub restarts: u32,
+    max_restarts: u32,
+    backoff: Backoff,
+    next_start: Instant,
+    spawned_at: Instant,
+    pub last_health: Option<HealthFrame>,
+    last_health_at: Instant,
+    last_progress_at: Instant,
+    rate_base: Option<(u64, Instant)>,
+    pub tick_rate_hz: f64,
+    health_timeout: Duration,
+    progress_timeout: Duration,
+    start_timeout: Duration,
+    pub last_failure: Option<String>,
+}
+
+impl Managed {
+    pub fn new(name: String, config: DaemonConfig, program: PathBuf, s: &SupervisorConfig) -> Self {
+        let ms = Duration::from_millis;
+        let now = Instant::now();
+        let health_timeout = ms(s.health_timeout_ms);
+        // A slow loop legitimately goes a period between ticks.
+        let progress_timeout = health_timeout + 2 * Duration::from_nanos(config.period_ns());
+        Self {
+            name,
+            program,
+            phase: Phase::Waiting,
+            child: None,
+            pid: None,
+            restarts: 0,
+            max_restarts: s.restart.max_restarts,
+            backoff: Backoff::new(ms(s.restart.backoff_initial_ms), ms(s.restart.backoff_max_ms), ms(s.restart.backoff_reset_ms)),
+            next_start: now,
+            spawned_at: now,
+            last_health: None,
+            last_health_at: now,
+            last_progress_at: now,
+            rate_base: None,
+            tick_rate_hz: 0.0,
+            health_timeout,
+            progress_timeout,
+            start_timeout: ms(s.start_timeout_ms),
+            last_failure: None,
+            config,
+        }
+    }
+
+    /// True once the daemon publishes health (what its dependents wait for).
+    pub fn is_up(&self) -> bool {
+        self.phase == Phase::Running
+    }
+
+    /// True when the daemon should be (re)started now.
+    pub fn due(&self, now: Instant) -> bool {
+        matches!(self.phase, Phase::Waiting | Phase::Backoff) && now >= self.next_start
+    }
+
+    /// Takes a health frame that names this daemon. Frames of an earlier incarnation (another
+    /// pid) are ignored.
+    pub fn on_health(&mut self, frame: &HealthFrame, now: Instant) {
+        if self.pid != Some(frame.pid) || self.child.is_none() {
+            return;
+        }
+        let progressed = self.last_health.is_none_or(|h| frame.ticks > h.ticks);
+        if progressed {
+            self.last_progress_at = now;
+        }
+        self.last_health_at = now;
+        match self.rate_base {
+            Some((ticks, at)) if now.duration_since(at) >= Duration::from_millis(500) => {
+                self.tick_rate_hz = frame.ticks.saturating_sub(ticks) as f64 / now.duration_since(at).as_secs_f64();
+                self.rate_base = Some((frame.ticks, now));
+            }
+            None => self.rate_base = Some((frame.ticks, now)),
+            _ => {}
+        }
+        self.last_health = Some(*frame);
+        if self.phase == Phase::Starting {
+            self.phase = Phase::Running;
+        }
+    }
+
+    /// A reason to restart the daemon, if it has died or hung.
+    pub fn check(&mut self, now: Instant) -> Option<String> {
+        let child = self.child.as_mut()?;
+        if let Ok(Some(status)) = child.try_wait() {
+            return Some(describe_exit(status));
+        }
+        match self.phase {
+            Phase::Starting if now.duration_since(self.spawned_at) > self.start_timeout => {
+                Some(format!("published no health within {} ms of starting", self.start_timeout.as_millis()))
+            }
+            Phase::Running if now.duration_since(self.last_health_at) > self.health_timeout => {
+                Some(format!("hung: no health frame for {} ms", now.duration_since(self.last_health_at).as_millis()))
+            }
+            Phase::Running if now.duration_since(self.last_progress_at) > self.progress_timeout => {
+                Some(format!("hung: its loop has not ticked for {} ms", now.duration_since(self.last_progress_at).as_millis()))
+            }
+            _ => None,
+        }
+    }
+
+    /// Makes sure the process is gone and reaped.
+    pub fn kill_and_reap(&mut self) {
+        if let Some(mut child) = self.child.take() {
+            if !matches!(child.try_wait(), Ok(Some(_))) {
+                let _ = child.kill(); // SIGKILL also ends a stopped (SIGSTOP) process
+            }
+            let _ = child.wait();
+        }
+    }
+
+    /// Books a failure: schedules a restart after the back-off, or marks the daemon failed when
+    /// its budget is spent. Returns false in the latter case.
+    pub fn schedule_restart(&mut self, now: Instant) -> bool {
+        if self.restarts >= self.max_restarts {
+            self.phase = Phase::Failed;
+            return false;
+        }
+        self.restarts += 1;
+        let uptime = now.duration_since(self.spawned_at);
+        self.next_start = now + self.backoff.delay(uptime);
+        self.phase = Phase::Backoff;
+        true
+    }
+
+    /// Records why the daemon is being restarted.
+    pub fn note_failure(&mut self, why: &str) {
+        self.last_failure = Some(why.to_owned());
+    }
+
+    /// Starts the process.
+    pub fn spawn(&mut self, config_file: &Path) -> std::io::Result<()> {
+        let child = Command::new(&self.program)
+            .arg("--config")
+            .arg(config_file)
+            .arg("--name")
+            .arg(&self.name)
+            .args(&self.config.args)
+            .env(SUPERVISED_ENV, "1")
+            .stdin(Stdio::null())
+            // Its own process group: a terminal's Ctrl-C reaches only the supervisor, which then
+            // stops the daemons in order.
+            .process_group(0)
+            .spawn()
+            .map_err(|e| std::io::Error::new(e.kind(), format!("cannot start {}: {e}", self.program.display())))?;
+        let now = Instant::now();
+        self.pid = Some(child.id());
+        self.child = Some(child);
+        self.spawned_at = now;
+        self.last_health = None;
+        self.last_health_at = now;
+        self.last_progress_at = now;
+        self.rate_base = None;
+        self.tick_rate_hz = 0.0;
+        self.phase = Phase::Starting;
+        Ok(())
+    }
+
+    /// SIGTERM, then SIGKILL if the daemon has not exited within `timeout`.
+    pub fn stop(&mut self, timeout: Duration) -> Ended {
+        self.phase = Phase::Stopped;
+        let Some(mut child) = self.child.take() else { return Ended::Clean(None) };
+        if let Ok(Some(status)) = child.try_wait() {
+            return Ended::Clean(status.code());
+        }
+        // SAFETY: kill() with a pid we own (our unreaped child) and a valid signal number.
+        unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+        let until = Instant::now() + timeout;
+        while Instant::now() < until {
+            if let Ok(Some(status)) = child.try_wait() {
+                return Ended::Clean(status.code());
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let _ = child.kill();
+        let _ = child.wait();
+        Ended::Killed
+    }
+
+    /// Seconds since the current process started (0 when not running).
+    pub fn uptime(&self, now: Instant) -> Duration {
+        if self.child.is_some() { now.duration_since(self.spawned_at) } else { Duration::ZERO }
+    }
+}
+
+fn describe_exit(status: ExitStatus) -> String {
+    match (status.code(), status.signal()) {
+        (Some(code), _) => format!("exited with status {code}"),
+        (None, Some(sig)) => format!("killed by signal {sig}{}", signal_name(sig)),
+        _ => "ended".to_owned(),
+    }
+}
+
+fn signal_name(sig: i32) -> &'static str {
+    match sig {
+        libc::SIGKILL => " (SIGKILL)",
+        libc::SIGSEGV => " (SIGSEGV)",
+        libc::SIGABRT => " (SIGABRT)",
+        libc::SIGTERM => " (SIGTERM)",
+        libc::SIGINT => " (SIGINT)",
+        _ => "",
+    }
+}

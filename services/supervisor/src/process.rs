@@ -1,0 +1,47 @@
+//! Finding daemon programs and handing them the configuration.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, anyhow};
+
+use bica_rt_config::{DaemonConfig, SystemConfig};
+
+/// The program of daemon `name`: `binary` if set, else `bica-<name>`. A bare name is looked up
+/// next to the running `bica` first, then on PATH.
+pub fn find_program(name: &str, daemon: &DaemonConfig, exe_dir: Option<&Path>) -> anyhow::Result<PathBuf> {
+    let program = daemon.binary.clone().unwrap_or_else(|| format!("bica-{name}"));
+    if program.contains('/') {
+        let p = PathBuf::from(&program);
+        return if p.is_file() {
+            Ok(p)
+        } else {
+            Err(anyhow!("daemon {name}: program {} does not exist (daemons.{name}.binary)", p.display()))
+        };
+    }
+    let mut searched = Vec::new();
+    let beside = exe_dir.map(Path::to_path_buf).or_else(|| {
+        std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf))
+    });
+    let path_dirs = std::env::var_os("PATH").map(|p| std::env::split_paths(&p).collect::<Vec<_>>()).unwrap_or_default();
+    for dir in beside.into_iter().chain(path_dirs) {
+        let candidate = dir.join(&program);
+        if candidate.is_file() {
+            return Ok(candidate);
+        }
+        searched.push(dir.display().to_string());
+    }
+    Err(anyhow!(
+        "daemon {name}: program {program} not found (looked next to bica and on PATH: {}); build it with `cargo build --release` or set daemons.{name}.binary",
+        searched.join(":")
+    ))
+}
+
+/// Writes the effective configuration where the daemons can read it; returns the file.
+pub fn write_effective_config(config: &SystemConfig) -> anyhow::Result<PathBuf> {
+    let text = toml::to_string(config).context("serialising the effective configuration")?;
+    let dir = std::env::temp_dir().join(format!("bica-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let file = dir.join("config.toml");
+    std::fs::write(&file, text).with_context(|| format!("writing {}", file.display()))?;
+    Ok(file)
+}
