@@ -38,6 +38,9 @@ pub enum HeaderError {
 }
 
 /// A type that crosses a process boundary: plain old data, fixed size, starting with a header.
+///
+/// Frame structs also carry `#[type_name("<NAME>")]` for iceoryx2, so its payload-type check
+/// compares stable names rather than Rust module paths.
 pub trait Frame: Pod + ZeroCopySend + core::fmt::Debug + 'static {
     /// A stable, human-readable type name, used in error messages and service attributes.
     const NAME: &'static str;
@@ -95,6 +98,23 @@ pub const fn producer_id(name: &str) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable, ZeroCopySend)]
+    struct Probe {
+        header: FrameHeader,
+    }
+    crate::impl_frame!(Probe, "bica.Probe", 3);
+
+    #[test]
+    fn a_frame_of_another_schema_is_refused() {
+        let mut p = Probe { header: FrameHeader { schema: 3, ..Default::default() } };
+        assert_eq!(p.check_schema(), Ok(()));
+        p.header.schema = 2;
+        let e = p.check_schema().unwrap_err();
+        assert_eq!(e, HeaderError::SchemaMismatch { frame: "bica.Probe", expected: 3, found: 2 });
+        assert!(e.to_string().contains("schema 3") && e.to_string().contains("schema 2"), "{e}");
+    }
 
     #[test]
     fn producer_ids_differ_for_different_names() {

@@ -76,6 +76,7 @@ pub struct LatencySummary {
 /// One daemon's health.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("bica.HealthFrame")]
 pub struct HealthFrame {
     /// The common header.
     pub header: FrameHeader,

@@ -125,6 +125,7 @@ pub mod flags {
 /// One Kinect v1 frame.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, ZeroCopySend)]
+#[type_name("bica.KinectFrame")]
 pub struct KinectFrame {
     /// The common header.
     pub header: FrameHeader,

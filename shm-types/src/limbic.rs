@@ -9,6 +9,7 @@ use crate::header::FrameHeader;
 /// The limbic system's state after one tick.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("bica.LimbicState")]
 pub struct LimbicState {
     /// The common header.
     pub header: FrameHeader,
@@ -41,6 +42,7 @@ crate::assert_frame_size!(LimbicState, 32 + 8 + 48);
 /// An action chosen by the basal ganglia for the motor daemon.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("bica.ActionSelection")]
 pub struct ActionSelection {
     /// The common header.
     pub header: FrameHeader,

@@ -32,6 +32,7 @@ pub struct ObjectPercept {
 /// One perception result.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("bica.PerceptFrame")]
 pub struct PerceptFrame {
     /// The common header.
     pub header: FrameHeader,

@@ -12,6 +12,7 @@ pub const SERVO_COUNT: usize = 18;
 /// Goals for every servo, written as one synchronised bus write.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("bica.ServoCommands")]
 pub struct ServoCommands {
     /// The common header.
     pub header: FrameHeader,
@@ -32,6 +33,7 @@ crate::assert_frame_size!(ServoCommands, 32 + 3 * 36 + 18 + 10);
 /// What the servos reported in one bus read.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("bica.ServoStates")]
 pub struct ServoStates {
     /// The common header.
     pub header: FrameHeader,

@@ -1,1 +1,236 @@
+//! Helpers for system tests: real bica processes on a private iceoryx2 system per test.
+//!
+//! Every test gets its own iceoryx2 name prefix, so tests run in parallel without seeing each
+//! other's services. Waiting is always on a condition with a timeout, never a bare sleep.
 
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use bica_rt_config::SystemConfig;
+
+/// Generous bound for anything that should happen "soon" on a loaded 2-core VM.
+pub const SOON: Duration = Duration::from_secs(15);
+
+/// A built binary of the workspace (`cargo test --workspace` builds them all).
+pub fn bin(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().expect("test binary path");
+    // target/<profile>/deps/<test> -> target/<profile>/<name>
+    let dir = exe.parent().and_then(Path::parent).expect("target dir");
+    let path = dir.join(name);
+    assert!(path.is_file(), "{} is not built: run the tests with `cargo test --workspace`", path.display());
+    path
+}
+
+/// A private bica system: a unique iceoryx2 prefix and a config file.
+pub struct System {
+    pub dir: PathBuf,
+    pub config_file: PathBuf,
+    pub config: SystemConfig,
+}
+
+impl System {
+    /// A system whose configuration is the embedded default with `extra` TOML merged over it.
+    pub fn new(test: &str, extra: &str) -> Self {
+        static N: AtomicU32 = AtomicU32::new(0);
+        let n = N.fetch_add(1, Ordering::Relaxed);
+        let prefix = format!("t{}_{n}_", std::process::id());
+        let dir = std::env::temp_dir().join(format!("bica-test-{prefix}{test}"));
+        std::fs::create_dir_all(&dir).unwrap();
+        let fixture = bin("bica-fixture");
+        let text = format!("[ipc]\nprefix = \"{prefix}\"\n{}\n", extra.replace("@FIXTURE@", &fixture.display().to_string()));
+        let config_file = dir.join("config.toml");
+        std::fs::write(&config_file, &text).unwrap();
+        let config = bica_rt_config::load(&config_file).unwrap_or_else(|e| panic!("test config invalid: {e}"));
+        Self { dir, config_file, config }
+    }
+
+    /// `bica --config <file> <args>` with stdout and stderr captured.
+    pub fn bica(&self, args: &[&str]) -> Command {
+        let mut c = Command::new(bin("bica"));
+        c.arg("--config").arg(&self.config_file).args(args).stdin(Stdio::null());
+        c
+    }
+
+    /// Starts `bica run --json`.
+    pub fn supervisor(&self) -> Proc {
+        Proc::spawn(self.bica(&["run", "--json"]))
+    }
+
+    /// Starts a daemon binary standalone on this system.
+    pub fn daemon(&self, binary: &str, name: &str) -> Proc {
+        let mut c = Command::new(bin(binary));
+        c.arg("--config").arg(&self.config_file).arg("--name").arg(name).stdin(Stdio::null());
+        Proc::spawn(c)
+    }
+
+    /// A node of this system for the test itself.
+    pub fn ipc(&self, name: &str) -> bica_runtime::Ipc {
+        bica_runtime::Ipc::new(&self.config.ipc, name).expect("test node")
+    }
+
+    /// Dead nodes of this system.
+    pub fn dead_nodes(&self) -> Vec<String> {
+        bica_runtime::ipc::list_nodes(&self.config.ipc)
+            .expect("list nodes")
+            .into_iter()
+            .filter(|(_, alive)| !alive)
+            .map(|(n, _)| n)
+            .collect()
+    }
+}
+
+impl Drop for System {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// One line a process printed, stdout or stderr.
+#[derive(Debug, Clone)]
+pub enum Line {
+    Out(String),
+    Err(String),
+}
+
+/// A child process whose output lines are collected as they come.
+pub struct Proc {
+    pub child: Child,
+    lines: mpsc::Receiver<Line>,
+    pub seen: Vec<Line>,
+}
+
+impl Proc {
+    pub fn spawn(mut cmd: Command) -> Self {
+        cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
+        let mut child = cmd.spawn().expect("spawn");
+        let (tx, rx) = mpsc::channel();
+        let out = child.stdout.take().unwrap();
+        let err = child.stderr.take().unwrap();
+        let tx2 = tx.clone();
+        std::thread::spawn(move || {
+            for l in BufReader::new(out).lines().map_while(Result::ok) {
+                let _ = tx.send(Line::Out(l));
+            }
+        });
+        std::thread::spawn(move || {
+            for l in BufReader::new(err).lines().map_while(Result::ok) {
+                let _ = tx2.send(Line::Err(l));
+            }
+        });
+        Self { child, lines: rx, seen: Vec::new() }
+    }
+
+    pub fn pid(&self) -> i32 {
+        self.child.id() as i32
+    }
+
+    /// Waits for a JSON line on stdout that satisfies `pred`; returns it.
+    pub fn wait_json(&mut self, what: &str, timeout: Duration, mut pred: impl FnMut(&serde_json::Value) -> bool) -> serde_json::Value {
+        let until = Instant::now() + timeout;
+        loop {
+            let left = until.saturating_duration_since(Instant::now());
+            match self.lines.recv_timeout(left) {
+                Ok(line) => {
+                    self.seen.push(line.clone());
+                    if let Line::Out(text) = line
+                        && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
+                        && pred(&v)
+                    {
+                        return v;
+                    }
+                }
+                Err(_) => panic!("timed out after {timeout:?} waiting for {what}; output so far:\n{}", self.transcript()),
+            }
+        }
+    }
+
+    /// Waits for the process to exit, collecting the rest of its output.
+    pub fn wait_exit(&mut self, timeout: Duration) -> std::process::ExitStatus {
+        let until = Instant::now() + timeout;
+        loop {
+            if let Some(status) = self.child.try_wait().expect("try_wait") {
+                // drain what the reader threads still hold
+                let drain_until = Instant::now() + Duration::from_secs(2);
+                while let Ok(l) = self.lines.recv_timeout(drain_until.saturating_duration_since(Instant::now())) {
+                    self.seen.push(l);
+                }
+                return status;
+            }
+            while let Ok(l) = self.lines.try_recv() {
+                self.seen.push(l);
+            }
+            assert!(Instant::now() < until, "process did not exit within {timeout:?}; output:\n{}", self.transcript());
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// Sends a signal.
+    pub fn signal(&self, sig: i32) {
+        signal(self.pid(), sig);
+    }
+
+    /// Every JSON object printed on stdout so far.
+    pub fn json_lines(&self) -> Vec<serde_json::Value> {
+        self.seen
+            .iter()
+            .filter_map(|l| match l {
+                Line::Out(t) => serde_json::from_str(t).ok(),
+                Line::Err(_) => None,
+            })
+            .collect()
+    }
+
+    /// Everything printed so far, for failure messages.
+    pub fn transcript(&self) -> String {
+        self.seen
+            .iter()
+            .map(|l| match l {
+                Line::Out(t) => format!("out| {t}"),
+                Line::Err(t) => format!("err| {t}"),
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+/// Sends `sig` to `pid`.
+pub fn signal(pid: i32, sig: i32) {
+    // SAFETY: kill() takes plain integers; a stale pid only makes it fail.
+    unsafe { libc::kill(pid, sig) };
+}
+
+/// True while a process with this pid exists and is not a zombie.
+pub fn alive(pid: i32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        // the state follows the parenthesised command name
+        Ok(stat) => stat.rsplit_once(')').is_some_and(|(_, rest)| !rest.trim_start().starts_with('Z')),
+        Err(_) => false,
+    }
+}
+
+/// Waits until `cond` holds, polling every 10 ms, or panics after `timeout`.
+pub fn wait_until(what: &str, timeout: Duration, mut cond: impl FnMut() -> bool) {
+    let until = Instant::now() + timeout;
+    while !cond() {
+        assert!(Instant::now() < until, "timed out after {timeout:?} waiting for {what}");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// The `daemons` array of a status event, as (name -> entry).
+pub fn daemon_in<'a>(status: &'a serde_json::Value, name: &str) -> Option<&'a serde_json::Value> {
+    status["daemons"].as_array()?.iter().find(|d| d["name"] == name)
+}

@@ -58,6 +58,8 @@ pub struct Setup<'a> {
     pub daemon: &'a DaemonConfig,
     /// The daemon's iceoryx2 node.
     pub ipc: &'a Ipc,
+    /// Daemon-specific arguments (`daemons.<name>.args`).
+    pub args: &'a [String],
 }
 
 /// The work of one tick. It runs on the real-time thread: no allocation, no blocking I/O, no
@@ -77,6 +79,9 @@ struct Args {
     /// Which `[daemons.*]` section this process is.
     #[arg(long)]
     name: Option<String>,
+    /// Daemon-specific arguments (`daemons.<name>.args`), after `--`.
+    #[arg(last = true)]
+    rest: Vec<String>,
 }
 
 /// Runs a daemon to completion; use it as the whole of `main`.
@@ -88,7 +93,7 @@ where
     init_logging();
     let args = Args::parse();
     let name = args.name.clone().unwrap_or_else(|| spec.default_name.to_owned());
-    match run(&spec, &name, args.config.as_deref(), make) {
+    match run(&spec, &name, args.config.as_deref(), &args.rest, make) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             tracing::error!(daemon = %name, "{e:#}");
@@ -112,7 +117,13 @@ pub fn load_config(path: Option<&std::path::Path>) -> anyhow::Result<SystemConfi
     })
 }
 
-fn run<T, F>(spec: &DaemonSpec, name: &str, config_path: Option<&std::path::Path>, make: F) -> anyhow::Result<()>
+fn run<T, F>(
+    spec: &DaemonSpec,
+    name: &str,
+    config_path: Option<&std::path::Path>,
+    extra: &[String],
+    make: F,
+) -> anyhow::Result<()>
 where
     T: Task,
     F: FnOnce(&Setup) -> anyhow::Result<T> + Send + 'static,
@@ -143,8 +154,8 @@ where
     let (ready_tx, ready_rx) = crossbeam_channel::bounded::<Result<RtOutcome, String>>(1);
 
     let loop_thread = {
-        let (config, daemon, name, live, stop) =
-            (config.clone(), daemon.clone(), name.to_owned(), live.clone(), stop.clone());
+        let (config, daemon, name, live, stop, extra) =
+            (config.clone(), daemon.clone(), name.to_owned(), live.clone(), stop.clone(), extra.to_vec());
         let mut outcome = outcome.clone();
         std::thread::Builder::new()
             .name(format!("rt-{name}"))
@@ -153,7 +164,7 @@ where
                 bica_rt_config::prefault_stack(PREFAULT_STACK);
                 let built = Ipc::new(&config.ipc, &name).map_err(anyhow::Error::from).and_then(|ipc| {
                     ipc.cleanup_dead_nodes();
-                    let task = make(&Setup { name: &name, config: &config, daemon: &daemon, ipc: &ipc })?;
+                    let task = make(&Setup { name: &name, config: &config, daemon: &daemon, ipc: &ipc, args: &extra })?;
                     Ok((ipc, task))
                 });
                 let (_ipc, mut task) = match built {

@@ -161,11 +161,16 @@ impl Ipc {
                 PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
                     iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError::IncompatibleTypes
                     | iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError::IncompatibleAttributes,
-                ) => IpcError::SchemaMismatch {
-                    service: stream.service.clone(),
-                    theirs: self.schema_of(&name).unwrap_or_else(|| "a different frame type".into()),
-                    ours: ours.clone(),
-                },
+                ) => {
+                    let theirs = match self.schema_of(&name) {
+                        // Same tag, other type details: a build whose frame layout differs
+                        // without a schema bump.
+                        Some(t) if t == ours => format!("{t} with another type layout (a different build)"),
+                        Some(t) => t,
+                        None => "a different frame type".into(),
+                    };
+                    IpcError::SchemaMismatch { service: stream.service.clone(), theirs, ours: ours.clone() }
+                }
                 other => fail("open or create service", &stream.service, other),
             })
     }

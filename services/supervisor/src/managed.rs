@@ -195,6 +195,7 @@ impl Managed {
             .arg(config_file)
             .arg("--name")
             .arg(&self.name)
+            .arg("--")
             .args(&self.config.args)
             .env(SUPERVISED_ENV, "1")
             .stdin(Stdio::null())

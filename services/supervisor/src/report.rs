@@ -26,11 +26,13 @@ impl Reporter {
         let _ = out.flush();
     }
 
+    /// A warning for a person: said once, in the chosen output form.
     pub fn warn(&mut self, message: &str) {
         if self.json {
             self.emit(json!({"event": "warning", "message": message}));
+        } else {
+            tracing::warn!("{message}");
         }
-        tracing::warn!("{message}");
     }
 
     pub fn stale_cleanup(&mut self, cleaned: u64, failed: u64) {
