@@ -60,9 +60,15 @@ pub fn run(config: SystemConfig, options: Options) -> anyhow::Result<bool> {
     if let Some(other) = list_nodes(&config.ipc)?.iter().find(|(n, alive)| n == NODE_NAME && *alive) {
         bail!("another `bica run` is active on this system ({} in {}, prefix {:?}); stop it first", other.0, config.ipc.root, config.ipc.prefix);
     }
+    // iceoryx2 also removes dead nodes when a node is created, so count them before and after.
+    let dead = |ipc_cfg| -> anyhow::Result<u64> {
+        Ok(list_nodes(ipc_cfg)?.iter().filter(|(_, alive)| !alive).count() as u64)
+    };
+    let stale = dead(&config.ipc)?;
     let ipc = Ipc::new(&config.ipc, NODE_NAME)?;
-    let (cleaned, failed) = ipc.cleanup_dead_nodes();
-    report.stale_cleanup(cleaned, failed);
+    ipc.cleanup_dead_nodes();
+    let remaining = dead(&config.ipc)?;
+    report.stale_cleanup(stale.saturating_sub(remaining), remaining);
 
     warn_once_about_privileges(&config, &mut report);
 
