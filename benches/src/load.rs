@@ -38,20 +38,28 @@ pub fn run(config: &SystemConfig, args: &LoadArgs) -> anyhow::Result<()> {
     let mut ipc_cfg = config.ipc.clone();
     ipc_cfg.prefix = args.prefix.clone();
     let ipc = Ipc::new(&ipc_cfg, "bench-load")?;
-    let large = config.stream("bench_large").context("no [streams.bench_large]")?;
-    let small = config.stream("bench_small").context("no [streams.bench_small]")?;
+    let large = config
+        .stream("bench_large")
+        .context("no [streams.bench_large]")?;
+    let small = config
+        .stream("bench_small")
+        .context("no [streams.bench_small]")?;
     let mut large_pub = ipc.publisher::<KinectFrame>(large)?;
     let mut small_pub = ipc.publisher::<SmallProbe>(small)?;
 
     let stop = Arc::new(AtomicBool::new(false));
-    let burners = args.burners.unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
+    let burners = args
+        .burners
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
     let busy = Duration::from_micros(100 * u64::from(args.burn_percent.min(100)));
     let window = Duration::from_millis(10);
     let mut threads = Vec::new();
     for i in 0..burners {
         let stop = stop.clone();
         threads.push(
-            std::thread::Builder::new().name(format!("burn-{i}")).spawn(move || burn(&stop, busy, window))?,
+            std::thread::Builder::new()
+                .name(format!("burn-{i}"))
+                .spawn(move || burn(&stop, busy, window))?,
         );
     }
 

@@ -12,7 +12,10 @@ fn curve(h: &Histogram<u64>) -> Vec<(f64, f64)> {
     h.iter_quantiles(5)
         .map(|v| {
             let q = v.quantile_iterated_to().min(0.999_999);
-            ((1.0 / (1.0 - q)).log10(), v.value_iterated_to() as f64 / 1_000.0)
+            (
+                (1.0 / (1.0 - q)).log10(),
+                v.value_iterated_to() as f64 / 1_000.0,
+            )
         })
         .collect()
 }
@@ -29,8 +32,22 @@ pub fn draw(
     let root = BitMapBackend::new(path, (1400, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
     let (left, right) = root.split_horizontally(700);
-    panel(&left, &format!("wake-up latency, {period_us} us loop"), &[("runtime loop", runtime, &BLUE), ("bare clock_nanosleep", baseline, &RED)])?;
-    panel(&right, "cross-process transport latency", &[("64 B frame", small, &GREEN), ("1.5 MB Kinect frame", large, &MAGENTA)])?;
+    panel(
+        &left,
+        &format!("wake-up latency, {period_us} us loop"),
+        &[
+            ("runtime loop", runtime, &BLUE),
+            ("bare clock_nanosleep", baseline, &RED),
+        ],
+    )?;
+    panel(
+        &right,
+        "cross-process transport latency",
+        &[
+            ("64 B frame", small, &GREEN),
+            ("1.5 MB Kinect frame", large, &MAGENTA),
+        ],
+    )?;
     root.present().map_err(|e| anyhow!("{e:?}"))?;
     Ok(())
 }
@@ -44,8 +61,19 @@ fn panel(
     // Latencies span four or more decades (tens of us typical, milliseconds at the tail on a VM):
     // a log axis keeps both readable.
     let y_max = curves.iter().flatten().map(|p| p.1).fold(1.0, f64::max) * 1.5;
-    let y_min = curves.iter().flatten().map(|p| p.1).fold(f64::INFINITY, f64::min).clamp(0.1, y_max / 10.0) * 0.8;
-    let x_max = curves.iter().flatten().map(|p| p.0).fold(3.0, f64::max).ceil();
+    let y_min = curves
+        .iter()
+        .flatten()
+        .map(|p| p.1)
+        .fold(f64::INFINITY, f64::min)
+        .clamp(0.1, y_max / 10.0)
+        * 0.8;
+    let x_max = curves
+        .iter()
+        .flatten()
+        .map(|p| p.0)
+        .fold(3.0, f64::max)
+        .ceil();
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 22))
         .margin(12)
@@ -71,7 +99,9 @@ fn panel(
             .draw_series(LineSeries::new(points, colour.stroke_width(2)))
             .map_err(|e| anyhow!("{e:?}"))?
             .label(*name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
     }
     chart
         .configure_series_labels()

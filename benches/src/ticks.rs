@@ -68,8 +68,21 @@ pub struct Figures {
 
 impl Figures {
     fn of(h: &Histogram<u64>) -> Self {
-        let us = |q: f64| if h.is_empty() { 0.0 } else { h.value_at_quantile(q) as f64 / 1_000.0 };
-        Self { count: h.len(), p50_us: us(0.5), p90_us: us(0.9), p99_us: us(0.99), p999_us: us(0.999), max_us: h.max() as f64 / 1_000.0 }
+        let us = |q: f64| {
+            if h.is_empty() {
+                0.0
+            } else {
+                h.value_at_quantile(q) as f64 / 1_000.0
+            }
+        };
+        Self {
+            count: h.len(),
+            p50_us: us(0.5),
+            p90_us: us(0.9),
+            p99_us: us(0.99),
+            p999_us: us(0.999),
+            max_us: h.max() as f64 / 1_000.0,
+        }
     }
 }
 
@@ -125,12 +138,19 @@ fn histogram() -> Histogram<u64> {
 }
 
 /// Runs the harness and prints its report.
-pub fn run(config: &SystemConfig, config_file: Option<&Path>, args: &TicksArgs) -> anyhow::Result<Report> {
+pub fn run(
+    config: &SystemConfig,
+    config_file: Option<&Path>,
+    args: &TicksArgs,
+) -> anyhow::Result<Report> {
     if !(args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 3600.0) {
         anyhow::bail!("--seconds must be within (0, 3600], got {}", args.seconds);
     }
     if args.period_us == 0 || args.period_us > 1_000_000 {
-        anyhow::bail!("--period-us must be within 1..=1000000, got {}", args.period_us);
+        anyhow::bail!(
+            "--period-us must be within 1..=1000000, got {}",
+            args.period_us
+        );
     }
     if !(1..=99).contains(&args.priority) {
         anyhow::bail!("--priority must be within 1..=99, got {}", args.priority);
@@ -138,7 +158,10 @@ pub fn run(config: &SystemConfig, config_file: Option<&Path>, args: &TicksArgs) 
     let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
     let cpu = args.cpu.unwrap_or(cpus - 1);
     if cpu >= cpus {
-        anyhow::bail!("--cpu {cpu} does not exist (this machine has {cpus} CPUs: 0..={})", cpus - 1);
+        anyhow::bail!(
+            "--cpu {cpu} does not exist (this machine has {cpus} CPUs: 0..={})",
+            cpus - 1
+        );
     }
     let prefix = format!("bicabench{}_", std::process::id());
     let mut ipc_cfg = config.ipc.clone();
@@ -163,11 +186,14 @@ pub fn run(config: &SystemConfig, config_file: Option<&Path>, args: &TicksArgs) 
     let receiver = {
         let (config, ipc_cfg, stop) = (config.clone(), ipc_cfg.clone(), stop.clone());
         let priority = args.priority.saturating_sub(10).max(1);
-        std::thread::Builder::new().name("transport-rx".into()).spawn(move || {
-            receive_transport(&config, &ipc_cfg, priority, &stop, ready_tx)
-        })?
+        std::thread::Builder::new()
+            .name("transport-rx".into())
+            .spawn(move || receive_transport(&config, &ipc_cfg, priority, &stop, ready_tx))?
     };
-    ready_rx.recv_timeout(Duration::from_secs(10)).context("the transport receiver did not start")?.map_err(|e: String| anyhow!(e))?;
+    ready_rx
+        .recv_timeout(Duration::from_secs(10))
+        .context("the transport receiver did not start")?
+        .map_err(|e: String| anyhow!(e))?;
 
     // 2. The load process.
     let mut load = spawn_load(config_file, args, &prefix)?;
@@ -180,46 +206,59 @@ pub fn run(config: &SystemConfig, config_file: Option<&Path>, args: &TicksArgs) 
     let (events_tx, _events_rx) = crossbeam_channel::bounded(1024);
     let runtime_loop = {
         let (cfg, stop, live) = (loop_cfg.clone(), stop.clone(), live.clone());
-        std::thread::Builder::new().name("rt-runtime".into()).spawn(move || {
-            let mut outcome = RtOutcome::default();
-            bica_rt_config::apply_thread_settings(&cfg, &mut outcome);
-            bica_rt_config::prefault_stack(256 * 1024);
-            let mut l = PeriodicLoop::new(period, period, OverrunPolicy::Skip, 50_000_000, stats_tx, events_tx, live, stop);
-            let mut work = 0u64;
-            let r = l.run::<std::convert::Infallible>(start, |t| {
-                work = work.wrapping_add(t.index);
-                Ok(())
-            });
-            std::hint::black_box(work);
-            (r.is_ok(), outcome)
-        })?
+        std::thread::Builder::new()
+            .name("rt-runtime".into())
+            .spawn(move || {
+                let mut outcome = RtOutcome::default();
+                bica_rt_config::apply_thread_settings(&cfg, &mut outcome);
+                bica_rt_config::prefault_stack(256 * 1024);
+                let mut l = PeriodicLoop::new(
+                    period,
+                    period,
+                    OverrunPolicy::Skip,
+                    50_000_000,
+                    stats_tx,
+                    events_tx,
+                    live,
+                    stop,
+                );
+                let mut work = 0u64;
+                let r = l.run::<std::convert::Infallible>(start, |t| {
+                    work = work.wrapping_add(t.index);
+                    Ok(())
+                });
+                std::hint::black_box(work);
+                (r.is_ok(), outcome)
+            })?
     };
     let baseline_loop = {
         let (cfg, stop) = (loop_cfg.clone(), stop.clone());
-        std::thread::Builder::new().name("rt-baseline".into()).spawn(move || {
-            let mut outcome = RtOutcome::default();
-            bica_rt_config::apply_thread_settings(&cfg, &mut outcome);
-            bica_rt_config::prefault_stack(256 * 1024);
-            let mut h = histogram();
-            let (mut misses, mut skipped) = (0u64, 0u64);
-            let mut next = start + period / 2;
-            while !stop.load(Ordering::Relaxed) {
-                sleep_until_ns(next);
-                let woke = now_ns();
-                h.saturating_record((woke - next.min(woke)).min(MAX_TRACKABLE_NS));
-                let end = now_ns();
-                if end > next + period {
-                    misses += 1;
+        std::thread::Builder::new()
+            .name("rt-baseline".into())
+            .spawn(move || {
+                let mut outcome = RtOutcome::default();
+                bica_rt_config::apply_thread_settings(&cfg, &mut outcome);
+                bica_rt_config::prefault_stack(256 * 1024);
+                let mut h = histogram();
+                let (mut misses, mut skipped) = (0u64, 0u64);
+                let mut next = start + period / 2;
+                while !stop.load(Ordering::Relaxed) {
+                    sleep_until_ns(next);
+                    let woke = now_ns();
+                    h.saturating_record((woke - next.min(woke)).min(MAX_TRACKABLE_NS));
+                    let end = now_ns();
+                    if end > next + period {
+                        misses += 1;
+                    }
+                    next += period;
+                    if end >= next {
+                        let k = (end - next) / period + 1;
+                        next += k * period;
+                        skipped += k;
+                    }
                 }
-                next += period;
-                if end >= next {
-                    let k = (end - next) / period + 1;
-                    next += k * period;
-                    skipped += k;
-                }
-            }
-            (h, misses, skipped)
-        })?
+                (h, misses, skipped)
+            })?
     };
 
     // 4. Wait, folding the runtime loop's statistics like a daemon's housekeeping does.
@@ -232,17 +271,29 @@ pub fn run(config: &SystemConfig, config_file: Option<&Path>, args: &TicksArgs) 
         stats_rx.drain_into(&mut runtime_stats);
         if !args.json && last_progress.elapsed() >= Duration::from_secs(1) {
             last_progress = Instant::now();
-            eprint!("\rbench ticks: {:>4.0}/{:.0} s, {} ticks", began.elapsed().as_secs_f64(), args.seconds, live.ticks.load(Ordering::Relaxed));
+            eprint!(
+                "\rbench ticks: {:>4.0}/{:.0} s, {} ticks",
+                began.elapsed().as_secs_f64(),
+                args.seconds,
+                live.ticks.load(Ordering::Relaxed)
+            );
         }
     }
     if !args.json {
         eprintln!();
     }
     stop.store(true, Ordering::Relaxed);
-    let (runtime_ok, loop_outcome) = runtime_loop.join().map_err(|_| anyhow!("the runtime loop panicked"))?;
-    let (baseline_h, baseline_misses, baseline_skipped) = baseline_loop.join().map_err(|_| anyhow!("the baseline loop panicked"))?;
+    let (runtime_ok, loop_outcome) = runtime_loop
+        .join()
+        .map_err(|_| anyhow!("the runtime loop panicked"))?;
+    let (baseline_h, baseline_misses, baseline_skipped) = baseline_loop
+        .join()
+        .map_err(|_| anyhow!("the baseline loop panicked"))?;
     stats_rx.drain_into(&mut runtime_stats);
-    let transport = receiver.join().map_err(|_| anyhow!("the transport receiver panicked"))?.map_err(|e| anyhow!(e))?;
+    let transport = receiver
+        .join()
+        .map_err(|_| anyhow!("the transport receiver panicked"))?
+        .map_err(|e| anyhow!(e))?;
     let load_exit = finish_load(&mut load, Duration::from_secs(5));
     if !runtime_ok {
         anyhow::bail!("the runtime loop ended with an error");
@@ -250,11 +301,20 @@ pub fn run(config: &SystemConfig, config_file: Option<&Path>, args: &TicksArgs) 
     let mut shortfalls = outcome.shortfalls;
     shortfalls.extend(loop_outcome.shortfalls.iter().cloned());
     if !shortfalls.is_empty() {
-        tracing::warn!("{}", RtOutcome { shortfalls, ..Default::default() }.warning().unwrap_or_default());
+        tracing::warn!(
+            "{}",
+            RtOutcome {
+                shortfalls,
+                ..Default::default()
+            }
+            .warning()
+            .unwrap_or_default()
+        );
     }
 
     // 5. Report.
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let mut files = Vec::new();
     for (name, h) in [
         ("runtime", &runtime_stats.wake),
@@ -263,11 +323,19 @@ pub fn run(config: &SystemConfig, config_file: Option<&Path>, args: &TicksArgs) 
         ("transport-1.5MB", &transport.large),
     ] {
         let path = args.out.join(format!("{name}.hgrm"));
-        std::fs::write(&path, crate::hgrm::percentile_distribution(h)).with_context(|| format!("writing {}", path.display()))?;
+        std::fs::write(&path, crate::hgrm::percentile_distribution(h))
+            .with_context(|| format!("writing {}", path.display()))?;
         files.push(path.display().to_string());
     }
     let plot_path = args.out.join("ticks.png");
-    match crate::plot::draw(&plot_path, &runtime_stats.wake, &baseline_h, &transport.small, &transport.large, args.period_us) {
+    match crate::plot::draw(
+        &plot_path,
+        &runtime_stats.wake,
+        &baseline_h,
+        &transport.small,
+        &transport.large,
+        args.period_us,
+    ) {
         Ok(()) => files.push(plot_path.display().to_string()),
         Err(e) => tracing::warn!("no plot: {e:#}"),
     }
@@ -288,8 +356,16 @@ pub fn run(config: &SystemConfig, config_file: Option<&Path>, args: &TicksArgs) 
             p999: ratio(rt.p999_us, base.p999_us),
             max: ratio(rt.max_us, base.max_us),
         },
-        runtime: LoopResult { wake: rt, deadline_misses: runtime_stats.misses, missed_periods: runtime_stats.missed_periods },
-        baseline: LoopResult { wake: base, deadline_misses: baseline_misses, missed_periods: baseline_skipped },
+        runtime: LoopResult {
+            wake: rt,
+            deadline_misses: runtime_stats.misses,
+            missed_periods: runtime_stats.missed_periods,
+        },
+        baseline: LoopResult {
+            wake: base,
+            deadline_misses: baseline_misses,
+            missed_periods: baseline_skipped,
+        },
         transport_p50_ratio: ratio(large.p50_us, small.p50_us),
         transport_small: small,
         transport_large: large,
@@ -310,24 +386,69 @@ pub fn run(config: &SystemConfig, config_file: Option<&Path>, args: &TicksArgs) 
 fn print_report(r: &Report, runtime: &Histogram<u64>, baseline: &Histogram<u64>) {
     println!(
         "bica bench ticks: {} s, {} us period, CPU {}, {} priority {}, load process at {}% per core + 30 Hz 1.5 MB frames",
-        r.seconds, r.period_us, r.cpu, if r.fifo { "SCHED_FIFO" } else { "SCHED_OTHER (no RT privilege)" }, r.priority, r.burn_percent
+        r.seconds,
+        r.period_us,
+        r.cpu,
+        if r.fifo {
+            "SCHED_FIFO"
+        } else {
+            "SCHED_OTHER (no RT privilege)"
+        },
+        r.priority,
+        r.burn_percent
     );
-    println!("\nwake-up latency (us)   count      p50      p90      p99    p99.9      max   misses  skipped");
+    println!(
+        "\nwake-up latency (us)   count      p50      p90      p99    p99.9      max   misses  skipped"
+    );
     for (name, l) in [("runtime loop", &r.runtime), ("bare baseline", &r.baseline)] {
         let w = &l.wake;
-        println!("{name:<20} {:>7} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>8} {:>8}", w.count, w.p50_us, w.p90_us, w.p99_us, w.p999_us, w.max_us, l.deadline_misses, l.missed_periods);
+        println!(
+            "{name:<20} {:>7} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>8} {:>8}",
+            w.count,
+            w.p50_us,
+            w.p90_us,
+            w.p99_us,
+            w.p999_us,
+            w.max_us,
+            l.deadline_misses,
+            l.missed_periods
+        );
     }
     let q = &r.ratio;
-    println!("{:<20} {:>7} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2}", "ratio runtime/base", "", q.p50, q.p90, q.p99, q.p999, q.max);
+    println!(
+        "{:<20} {:>7} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2}",
+        "ratio runtime/base", "", q.p50, q.p90, q.p99, q.p999, q.max
+    );
     println!("\ncross-process transport (us)  count      p50      p90      p99    p99.9      max");
-    for (name, f) in [(format!("{} B frame", r.small_bytes), &r.transport_small), (format!("{} B frame", r.large_bytes), &r.transport_large)] {
-        println!("{name:<28} {:>6} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1}", f.count, f.p50_us, f.p90_us, f.p99_us, f.p999_us, f.max_us);
+    for (name, f) in [
+        (format!("{} B frame", r.small_bytes), &r.transport_small),
+        (format!("{} B frame", r.large_bytes), &r.transport_large),
+    ] {
+        println!(
+            "{name:<28} {:>6} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1}",
+            f.count, f.p50_us, f.p90_us, f.p99_us, f.p999_us, f.max_us
+        );
     }
-    println!("\nruntime p99 / baseline p99 = {:.2} (target <= 1.5)", q.p99);
-    println!("1.5 MB p50 / 64 B p50      = {:.2} (target <= 2.0)", r.transport_p50_ratio);
-    println!("frames out of order: {}; load process: {}", r.out_of_order, r.load_exit);
-    println!("\nruntime loop, percentile distribution:\n{}", crate::hgrm::percentile_distribution(runtime));
-    println!("bare baseline, percentile distribution:\n{}", crate::hgrm::percentile_distribution(baseline));
+    println!(
+        "\nruntime p99 / baseline p99 = {:.2} (target <= 1.5)",
+        q.p99
+    );
+    println!(
+        "1.5 MB p50 / 64 B p50      = {:.2} (target <= 2.0)",
+        r.transport_p50_ratio
+    );
+    println!(
+        "frames out of order: {}; load process: {}",
+        r.out_of_order, r.load_exit
+    );
+    println!(
+        "\nruntime loop, percentile distribution:\n{}",
+        crate::hgrm::percentile_distribution(runtime)
+    );
+    println!(
+        "bare baseline, percentile distribution:\n{}",
+        crate::hgrm::percentile_distribution(baseline)
+    );
     println!("files: {}", r.files.join(", "));
 }
 
@@ -376,13 +497,28 @@ fn receive_transport(
     ready: crossbeam_channel::Sender<Result<(), String>>,
 ) -> Result<Transport, String> {
     let setup = || -> anyhow::Result<_> {
-        let rx_cfg = DaemonConfig { cpus: vec![], sched: SchedPolicy::Fifo, priority, ..placeholder() };
+        let rx_cfg = DaemonConfig {
+            cpus: vec![],
+            sched: SchedPolicy::Fifo,
+            priority,
+            ..placeholder()
+        };
         let mut outcome = RtOutcome::default();
         bica_rt_config::apply_thread_settings(&rx_cfg, &mut outcome);
         let ipc = Ipc::new(ipc_cfg, "bench-rx")?;
-        let small = config.stream("bench_small").context("no [streams.bench_small]")?;
-        let large = config.stream("bench_large").context("no [streams.bench_large]")?;
-        Ok((ipc.subscriber::<SmallProbe>(small)?, ipc.subscriber::<KinectFrame>(large)?, ipc.listener(small)?, ipc.listener(large)?, ipc))
+        let small = config
+            .stream("bench_small")
+            .context("no [streams.bench_small]")?;
+        let large = config
+            .stream("bench_large")
+            .context("no [streams.bench_large]")?;
+        Ok((
+            ipc.subscriber::<SmallProbe>(small)?,
+            ipc.subscriber::<KinectFrame>(large)?,
+            ipc.listener(small)?,
+            ipc.listener(large)?,
+            ipc,
+        ))
     };
     let (mut small_sub, mut large_sub, small_l, large_l, _ipc) = match setup() {
         Ok(v) => {
@@ -395,10 +531,21 @@ fn receive_transport(
             return Err(msg);
         }
     };
-    let waitset = WaitSetBuilder::new().signal_handling_mode(SignalHandlingMode::Disabled).create::<Svc>().map_err(|e| format!("{e:?}"))?;
-    let g_small = waitset.attach_notification(&small_l).map_err(|e| format!("{e:?}"))?;
-    let g_large = waitset.attach_notification(&large_l).map_err(|e| format!("{e:?}"))?;
-    let mut t = Transport { small: histogram(), large: histogram(), out_of_order: 0 };
+    let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Svc>()
+        .map_err(|e| format!("{e:?}"))?;
+    let g_small = waitset
+        .attach_notification(&small_l)
+        .map_err(|e| format!("{e:?}"))?;
+    let g_large = waitset
+        .attach_notification(&large_l)
+        .map_err(|e| format!("{e:?}"))?;
+    let mut t = Transport {
+        small: histogram(),
+        large: histogram(),
+        out_of_order: 0,
+    };
     let (mut last_small, mut last_large) = (0u64, 0u64);
     while !stop.load(Ordering::Relaxed) {
         let _ = waitset.wait_and_process_once_with_timeout(
@@ -408,7 +555,8 @@ fn receive_transport(
                     while let Ok(Some(s)) = small_sub.receive() {
                         let now = now_ns();
                         let h = s.payload().header;
-                        t.small.saturating_record(now.saturating_sub(h.published_ns).max(1));
+                        t.small
+                            .saturating_record(now.saturating_sub(h.published_ns).max(1));
                         if h.seq <= last_small {
                             t.out_of_order += 1;
                         }
@@ -420,7 +568,8 @@ fn receive_transport(
                     while let Ok(Some(s)) = large_sub.receive() {
                         let now = now_ns();
                         let h = s.payload().header;
-                        t.large.saturating_record(now.saturating_sub(h.published_ns).max(1));
+                        t.large
+                            .saturating_record(now.saturating_sub(h.published_ns).max(1));
                         if h.seq <= last_large {
                             t.out_of_order += 1;
                         }

@@ -66,7 +66,11 @@ impl SimulatedKinect {
         let (x, y) = ((i % DEPTH_WIDTH) as i64, (i / DEPTH_WIDTH) as i64);
         let cx = 320 + ((index % 120) as i64 - 60) * 2;
         let (dx, dy) = (x - cx, y - 260);
-        if dx * dx + dy * dy < 90 * 90 { 700 } else { 1000 + (y as u16 & 0x1ff) }
+        if dx * dx + dy * dy < 90 * 90 {
+            700
+        } else {
+            1000 + (y as u16 & 0x1ff)
+        }
     }
 
     fn sample(n: u64, channel: usize) -> i32 {
@@ -118,7 +122,8 @@ impl SimulatedKinect {
         if let Some(at) = (0..frame.rgb.len()).find(|&i| frame.rgb[i] != Self::rgb(index, i)) {
             return bad("rgb", at);
         }
-        if let Some(at) = (0..frame.depth.len()).find(|&i| frame.depth[i] != Self::depth(index, i)) {
+        if let Some(at) = (0..frame.depth.len()).find(|&i| frame.depth[i] != Self::depth(index, i))
+        {
             return bad("depth", at);
         }
         if frame.skeleton_count != 1 || frame.skeletons[0].state != tracking::TRACKED {
@@ -133,7 +138,9 @@ impl SimulatedKinect {
             return bad("audio", 0);
         }
         for c in 0..AUDIO_CHANNELS {
-            if let Some(k) = (0..count).find(|&k| frame.audio.samples[c][k] != Self::sample(first + k as u64, c)) {
+            if let Some(k) =
+                (0..count).find(|&k| frame.audio.samples[c][k] != Self::sample(first + k as u64, c))
+            {
                 return bad("audio", c * AUDIO_CAPACITY + k);
             }
         }
@@ -160,9 +167,15 @@ mod tests {
         let mut frame = bytemuck::zeroed_box::<KinectFrame>();
         SimulatedKinect::render(7, &mut frame);
         assert_eq!(SimulatedKinect::verify(7, &frame), Ok(()));
-        assert!(SimulatedKinect::verify(8, &frame).is_err(), "another index must not verify");
+        assert!(
+            SimulatedKinect::verify(8, &frame).is_err(),
+            "another index must not verify"
+        );
         frame.depth[1234] ^= 1;
-        assert_eq!(SimulatedKinect::verify(7, &frame).unwrap_err().field, "depth");
+        assert_eq!(
+            SimulatedKinect::verify(7, &frame).unwrap_err().field,
+            "depth"
+        );
     }
 
     #[test]

@@ -53,12 +53,19 @@ pub fn privileges() -> Privileges {
 }
 
 fn soft_limit(resource: libc::__rlimit_resource_t) -> u64 {
-    let mut lim = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
+    let mut lim = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
     // SAFETY: `lim` is a valid, writable rlimit for the duration of the call.
     if unsafe { libc::getrlimit(resource, &mut lim) } != 0 {
         return 0;
     }
-    if lim.rlim_cur == libc::RLIM_INFINITY { u64::MAX } else { lim.rlim_cur }
+    if lim.rlim_cur == libc::RLIM_INFINITY {
+        u64::MAX
+    } else {
+        lim.rlim_cur
+    }
 }
 
 /// What of a daemon's real-time settings is in force.
@@ -94,7 +101,9 @@ pub fn apply_thread_settings(daemon: &DaemonConfig, outcome: &mut RtOutcome) {
     if !daemon.cpus.is_empty() {
         match set_affinity(&daemon.cpus) {
             Ok(()) => outcome.affinity = true,
-            Err(e) => outcome.shortfalls.push(format!("CPU affinity {:?} not applied ({e})", daemon.cpus)),
+            Err(e) => outcome
+                .shortfalls
+                .push(format!("CPU affinity {:?} not applied ({e})", daemon.cpus)),
         }
     }
     match daemon.sched {
@@ -130,7 +139,10 @@ pub fn lock_memory(daemon: &DaemonConfig, outcome: &mut RtOutcome) {
     if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
         outcome.mlock = true;
     } else {
-        outcome.shortfalls.push(format!("mlockall failed ({})", std::io::Error::last_os_error()));
+        outcome.shortfalls.push(format!(
+            "mlockall failed ({})",
+            std::io::Error::last_os_error()
+        ));
     }
 }
 
@@ -158,14 +170,24 @@ fn set_affinity(cpus: &[usize]) -> std::io::Result<()> {
     }
     // SAFETY: `set` lives across the call; pid 0 = the calling thread.
     let rc = unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) };
-    if rc == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
 }
 
 fn set_fifo(priority: u8) -> std::io::Result<()> {
-    let param = libc::sched_param { sched_priority: i32::from(priority) };
+    let param = libc::sched_param {
+        sched_priority: i32::from(priority),
+    };
     // SAFETY: `param` lives across the call; pid 0 = the calling thread.
     let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
-    if rc == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
 }
 
 /// The calling thread's scheduling policy (for tests and status).
@@ -191,7 +213,12 @@ mod tests {
 
     #[test]
     fn fifo_is_allowed_by_rtprio_limit_alone() {
-        let p = Privileges { sys_nice: false, ipc_lock: false, rtprio_limit: 50, memlock_limit: 65536 };
+        let p = Privileges {
+            sys_nice: false,
+            ipc_lock: false,
+            rtprio_limit: 50,
+            memlock_limit: 65536,
+        };
         assert!(p.may_fifo(50));
         assert!(!p.may_fifo(51));
         assert!(!p.may_lock_all());

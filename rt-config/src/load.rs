@@ -17,8 +17,10 @@ pub fn load_default() -> Result<SystemConfig, ConfigError> {
 /// The embedded default with the file at `path` merged over it, validated.
 pub fn load(path: &Path) -> Result<SystemConfig, ConfigError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| ConfigError::Read { file: file.clone(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        file: file.clone(),
+        source,
+    })?;
     load_str(&file, &text)
 }
 
@@ -29,19 +31,28 @@ pub fn load_str(file: &str, text: &str) -> Result<SystemConfig, ConfigError> {
     merge(&mut merged, overlay);
 
     let config: SystemConfig = serde_path_to_error::deserialize(toml::Value::Table(merged))
-        .map_err(|e| ConfigError::Invalid { file: file.to_owned(), problems: vec![shape(&e)] })?;
+        .map_err(|e| ConfigError::Invalid {
+            file: file.to_owned(),
+            problems: vec![shape(&e)],
+        })?;
 
     let problems = validate::check(&config);
     if problems.is_empty() {
         Ok(config)
     } else {
-        Err(ConfigError::Invalid { file: file.to_owned(), problems })
+        Err(ConfigError::Invalid {
+            file: file.to_owned(),
+            problems,
+        })
     }
 }
 
 fn parse(file: &str, text: &str) -> Result<toml::Table, ConfigError> {
     text.parse::<toml::Table>()
-        .map_err(|e| ConfigError::Syntax { file: file.to_owned(), message: e.to_string() })
+        .map_err(|e| ConfigError::Syntax {
+            file: file.to_owned(),
+            message: e.to_string(),
+        })
 }
 
 /// Overlays `overlay` on `base`: tables merge key by key, any other value replaces.
@@ -65,7 +76,11 @@ fn shape(e: &serde_path_to_error::Error<toml::de::Error>) -> Problem {
         Some((p, a)) => (p.to_owned(), a.to_owned()),
         None => (message, String::new()),
     };
-    Problem { key, problem, allowed }
+    Problem {
+        key,
+        problem,
+        allowed,
+    }
 }
 
 #[cfg(test)]
@@ -107,7 +122,10 @@ mod tests {
         let e = load_str("x.toml", "[daemons.kinect]\nsched = \"rr\"\n").unwrap_err();
         let p = &e.problems()[0];
         assert_eq!(p.key, "daemons.kinect.sched");
-        assert!(p.allowed.contains("fifo") && p.allowed.contains("other"), "{p}");
+        assert!(
+            p.allowed.contains("fifo") && p.allowed.contains("other"),
+            "{p}"
+        );
     }
 
     #[test]

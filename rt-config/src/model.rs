@@ -195,8 +195,12 @@ impl SystemConfig {
     /// Enabled daemons in start order: every daemon after the ones it names in `after`, ties
     /// broken by name. Validation has ruled out cycles and unknown names.
     pub fn start_order(&self) -> Vec<String> {
-        let enabled: Vec<&String> =
-            self.daemons.iter().filter(|(_, d)| d.enabled).map(|(n, _)| n).collect();
+        let enabled: Vec<&String> = self
+            .daemons
+            .iter()
+            .filter(|(_, d)| d.enabled)
+            .map(|(n, _)| n)
+            .collect();
         let mut order: Vec<String> = Vec::with_capacity(enabled.len());
         while order.len() < enabled.len() {
             let before = order.len();

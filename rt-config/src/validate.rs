@@ -12,17 +12,32 @@ const MAX_SERVICE_NAME: usize = 255;
 pub(crate) fn check(c: &SystemConfig) -> Vec<Problem> {
     let mut out = Vec::new();
     let mut bad = |key: String, problem: String, allowed: &str| {
-        out.push(Problem { key, problem, allowed: allowed.to_owned() })
+        out.push(Problem {
+            key,
+            problem,
+            allowed: allowed.to_owned(),
+        })
     };
 
     if c.ipc.root.is_empty() || !c.ipc.root.starts_with('/') {
-        bad("ipc.root".into(), format!("{:?} is not an absolute path", c.ipc.root), "an absolute directory path");
+        bad(
+            "ipc.root".into(),
+            format!("{:?} is not an absolute path", c.ipc.root),
+            "an absolute directory path",
+        );
     }
     let prefix_ok = !c.ipc.prefix.is_empty()
         && c.ipc.prefix.len() <= 32
-        && c.ipc.prefix.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
+        && c.ipc
+            .prefix
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
     if !prefix_ok {
-        bad("ipc.prefix".into(), format!("{:?} is not a usable file-name prefix", c.ipc.prefix), "1-32 characters of A-Z a-z 0-9 _ -");
+        bad(
+            "ipc.prefix".into(),
+            format!("{:?} is not a usable file-name prefix", c.ipc.prefix),
+            "1-32 characters of A-Z a-z 0-9 _ -",
+        );
     }
 
     let s = &c.supervisor;
@@ -35,11 +50,22 @@ pub(crate) fn check(c: &SystemConfig) -> Vec<Problem> {
         ("restart.backoff_max_ms", s.restart.backoff_max_ms),
     ] {
         if value == 0 || value > 600_000 {
-            bad(format!("supervisor.{key}"), format!("{value} is out of range"), "1..=600000");
+            bad(
+                format!("supervisor.{key}"),
+                format!("{value} is out of range"),
+                "1..=600000",
+            );
         }
     }
     if s.restart.backoff_max_ms < s.restart.backoff_initial_ms {
-        bad("supervisor.restart.backoff_max_ms".into(), format!("{} is below backoff_initial_ms ({})", s.restart.backoff_max_ms, s.restart.backoff_initial_ms), ">= supervisor.restart.backoff_initial_ms");
+        bad(
+            "supervisor.restart.backoff_max_ms".into(),
+            format!(
+                "{} is below backoff_initial_ms ({})",
+                s.restart.backoff_max_ms, s.restart.backoff_initial_ms
+            ),
+            ">= supervisor.restart.backoff_initial_ms",
+        );
     }
 
     let cpus = online_cpus();
@@ -47,37 +73,78 @@ pub(crate) fn check(c: &SystemConfig) -> Vec<Problem> {
         let key = |field: &str| format!("daemons.{name}.{field}");
         let name_ok = !name.is_empty()
             && name.len() <= 24
-            && name.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-');
+            && name
+                .bytes()
+                .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-');
         if !name_ok {
-            bad(format!("daemons.{name}"), format!("{name:?} is not a usable daemon name"), "1-24 characters of a-z 0-9 -");
+            bad(
+                format!("daemons.{name}"),
+                format!("{name:?} is not a usable daemon name"),
+                "1-24 characters of a-z 0-9 -",
+            );
         }
         if d.period_us == 0 || d.period_us > MAX_PERIOD_US {
-            bad(key("period_us"), format!("{} is out of range", d.period_us), "1..=10000000 (1 us to 10 s)");
+            bad(
+                key("period_us"),
+                format!("{} is out of range", d.period_us),
+                "1..=10000000 (1 us to 10 s)",
+            );
         }
         if let Some(deadline) = d.deadline_us
             && (deadline == 0 || deadline > d.period_us)
         {
-            bad(key("deadline_us"), format!("{deadline} is not within the period ({} us)", d.period_us), "1..=period_us");
+            bad(
+                key("deadline_us"),
+                format!("{deadline} is not within the period ({} us)", d.period_us),
+                "1..=period_us",
+            );
         }
         if d.sched == SchedPolicy::Fifo && !(1..=99).contains(&d.priority) {
-            bad(key("priority"), format!("{} is not a SCHED_FIFO priority", d.priority), "1..=99 with sched = \"fifo\"");
+            bad(
+                key("priority"),
+                format!("{} is not a SCHED_FIFO priority", d.priority),
+                "1..=99 with sched = \"fifo\"",
+            );
         }
         for &cpu in &d.cpus {
             if cpu >= cpus {
-                bad(key("cpus"), format!("CPU {cpu} does not exist on this machine (it has {cpus})"), &format!("0..={}", cpus.saturating_sub(1)));
+                bad(
+                    key("cpus"),
+                    format!("CPU {cpu} does not exist on this machine (it has {cpus})"),
+                    &format!("0..={}", cpus.saturating_sub(1)),
+                );
             }
         }
         if d.health_period_ms == 0 || d.health_period_ms > 10_000 {
-            bad(key("health_period_ms"), format!("{} is out of range", d.health_period_ms), "1..=10000");
+            bad(
+                key("health_period_ms"),
+                format!("{} is out of range", d.health_period_ms),
+                "1..=10000",
+            );
         }
         if d.health_period_ms >= s.health_timeout_ms {
-            bad(key("health_period_ms"), format!("{} is not below supervisor.health_timeout_ms ({}): the daemon would look hung", d.health_period_ms, s.health_timeout_ms), "< supervisor.health_timeout_ms");
+            bad(
+                key("health_period_ms"),
+                format!(
+                    "{} is not below supervisor.health_timeout_ms ({}): the daemon would look hung",
+                    d.health_period_ms, s.health_timeout_ms
+                ),
+                "< supervisor.health_timeout_ms",
+            );
         }
         for dep in &d.after {
             if !c.daemons.contains_key(dep) {
-                bad(key("after"), format!("names {dep:?}, which is not a configured daemon"), "names of [daemons.*]");
+                bad(
+                    key("after"),
+                    format!("names {dep:?}, which is not a configured daemon"),
+                    "names of [daemons.*]",
+                );
             } else if dep == name {
-                bad(key("after"), "names the daemon itself".into(), "names of other daemons");
+                bad(
+                    key("after"),
+                    "names the daemon itself".into(),
+                    "names of other daemons",
+                );
             }
         }
         if d.binary.as_deref() == Some("") {
@@ -85,33 +152,68 @@ pub(crate) fn check(c: &SystemConfig) -> Vec<Problem> {
         }
     }
     if c.start_order().len() != c.daemons.values().filter(|d| d.enabled).count() {
-        bad("daemons.*.after".into(), "the `after` lists form a cycle".into(), "an order without cycles");
+        bad(
+            "daemons.*.after".into(),
+            "the `after` lists form a cycle".into(),
+            "an order without cycles",
+        );
     }
 
     for (name, st) in &c.streams {
         let key = |field: &str| format!("streams.{name}.{field}");
         if st.service.is_empty() || st.service.len() > MAX_SERVICE_NAME || !st.service.is_ascii() {
-            bad(key("service"), format!("{:?} is not a usable service name", st.service), "1-255 ASCII characters");
+            bad(
+                key("service"),
+                format!("{:?} is not a usable service name", st.service),
+                "1-255 ASCII characters",
+            );
         }
         if st.subscriber_buffer == 0 || st.subscriber_buffer > 1024 {
-            bad(key("subscriber_buffer"), format!("{} is out of range", st.subscriber_buffer), "1..=1024");
+            bad(
+                key("subscriber_buffer"),
+                format!("{} is out of range", st.subscriber_buffer),
+                "1..=1024",
+            );
         }
         if st.history > st.subscriber_buffer {
-            bad(key("history"), format!("{} is larger than subscriber_buffer ({})", st.history, st.subscriber_buffer), "0..=subscriber_buffer");
+            bad(
+                key("history"),
+                format!(
+                    "{} is larger than subscriber_buffer ({})",
+                    st.history, st.subscriber_buffer
+                ),
+                "0..=subscriber_buffer",
+            );
         }
         if st.max_publishers == 0 || st.max_publishers > 64 {
-            bad(key("max_publishers"), format!("{} is out of range", st.max_publishers), "1..=64");
+            bad(
+                key("max_publishers"),
+                format!("{} is out of range", st.max_publishers),
+                "1..=64",
+            );
         }
         if st.max_subscribers == 0 || st.max_subscribers > 64 {
-            bad(key("max_subscribers"), format!("{} is out of range", st.max_subscribers), "1..=64");
+            bad(
+                key("max_subscribers"),
+                format!("{} is out of range", st.max_subscribers),
+                "1..=64",
+            );
         }
         if st.expected_period_us > 0 && st.silent_after_periods == 0 {
-            bad(key("silent_after_periods"), "is 0 for a watched stream".into(), ">= 1");
+            bad(
+                key("silent_after_periods"),
+                "is 0 for a watched stream".into(),
+                ">= 1",
+            );
         }
     }
     for known in ["kinect", "health"] {
         if !c.streams.contains_key(known) {
-            bad(format!("streams.{known}"), "is missing".into(), "keep the stream of the embedded default");
+            bad(
+                format!("streams.{known}"),
+                "is missing".into(),
+                "keep the stream of the embedded default",
+            );
         }
     }
     out
@@ -119,10 +221,13 @@ pub(crate) fn check(c: &SystemConfig) -> Vec<Problem> {
 
 /// CPUs the kernel has online.
 fn online_cpus() -> usize {
-    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).max(
-        // SAFETY: sysconf has no memory-safety preconditions.
-        unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) }.max(1) as usize,
-    )
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .max(
+            // SAFETY: sysconf has no memory-safety preconditions.
+            unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) }.max(1) as usize,
+        )
 }
 
 #[cfg(test)]
@@ -130,32 +235,51 @@ mod tests {
     use crate::load::load_str;
 
     fn keys(toml: &str) -> Vec<String> {
-        load_str("t.toml", toml).unwrap_err().problems().iter().map(|p| p.key.clone()).collect()
+        load_str("t.toml", toml)
+            .unwrap_err()
+            .problems()
+            .iter()
+            .map(|p| p.key.clone())
+            .collect()
     }
 
     #[test]
     fn zero_period_is_refused() {
-        assert_eq!(keys("[daemons.kinect]\nperiod_us = 0\n"), ["daemons.kinect.period_us"]);
+        assert_eq!(
+            keys("[daemons.kinect]\nperiod_us = 0\n"),
+            ["daemons.kinect.period_us"]
+        );
     }
 
     #[test]
     fn deadline_beyond_period_is_refused() {
-        assert_eq!(keys("[daemons.kinect]\ndeadline_us = 40000\n"), ["daemons.kinect.deadline_us"]);
+        assert_eq!(
+            keys("[daemons.kinect]\ndeadline_us = 40000\n"),
+            ["daemons.kinect.deadline_us"]
+        );
     }
 
     #[test]
     fn fifo_without_priority_is_refused() {
-        assert_eq!(keys("[daemons.kinect]\npriority = 0\n"), ["daemons.kinect.priority"]);
+        assert_eq!(
+            keys("[daemons.kinect]\npriority = 0\n"),
+            ["daemons.kinect.priority"]
+        );
     }
 
     #[test]
     fn a_missing_cpu_is_refused() {
-        assert_eq!(keys("[daemons.kinect]\ncpus = [4096]\n"), ["daemons.kinect.cpus"]);
+        assert_eq!(
+            keys("[daemons.kinect]\ncpus = [4096]\n"),
+            ["daemons.kinect.cpus"]
+        );
     }
 
     #[test]
     fn unknown_and_cyclic_dependencies_are_refused() {
-        let k = keys("[daemons.a]\nperiod_us = 1000\nafter = [\"b\"]\n[daemons.b]\nperiod_us = 1000\nafter = [\"a\", \"zz\"]\n");
+        let k = keys(
+            "[daemons.a]\nperiod_us = 1000\nafter = [\"b\"]\n[daemons.b]\nperiod_us = 1000\nafter = [\"a\", \"zz\"]\n",
+        );
         assert!(k.contains(&"daemons.b.after".to_owned()), "{k:?}");
         assert!(k.contains(&"daemons.*.after".to_owned()), "{k:?}");
     }

@@ -58,7 +58,11 @@ pub trait Frame: Pod + ZeroCopySend + core::fmt::Debug + 'static {
         if found == Self::SCHEMA {
             Ok(())
         } else {
-            Err(HeaderError::SchemaMismatch { frame: Self::NAME, expected: Self::SCHEMA, found })
+            Err(HeaderError::SchemaMismatch {
+                frame: Self::NAME,
+                expected: Self::SCHEMA,
+                found,
+            })
         }
     }
 }
@@ -108,12 +112,27 @@ mod tests {
 
     #[test]
     fn a_frame_of_another_schema_is_refused() {
-        let mut p = Probe { header: FrameHeader { schema: 3, ..Default::default() } };
+        let mut p = Probe {
+            header: FrameHeader {
+                schema: 3,
+                ..Default::default()
+            },
+        };
         assert_eq!(p.check_schema(), Ok(()));
         p.header.schema = 2;
         let e = p.check_schema().unwrap_err();
-        assert_eq!(e, HeaderError::SchemaMismatch { frame: "bica.Probe", expected: 3, found: 2 });
-        assert!(e.to_string().contains("schema 3") && e.to_string().contains("schema 2"), "{e}");
+        assert_eq!(
+            e,
+            HeaderError::SchemaMismatch {
+                frame: "bica.Probe",
+                expected: 3,
+                found: 2
+            }
+        );
+        assert!(
+            e.to_string().contains("schema 3") && e.to_string().contains("schema 2"),
+            "{e}"
+        );
     }
 
     #[test]

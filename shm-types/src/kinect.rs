@@ -166,6 +166,10 @@ impl KinectFrame {
     /// The valid audio samples of one microphone (an empty slice for a channel out of range).
     pub fn audio_channel(&self, channel: usize) -> &[i32] {
         let n = (self.audio.count as usize).min(AUDIO_CAPACITY);
-        self.audio.samples.get(channel).map(|row| &row[..n]).unwrap_or(&[])
+        self.audio
+            .samples
+            .get(channel)
+            .map(|row| &row[..n])
+            .unwrap_or(&[])
     }
 }

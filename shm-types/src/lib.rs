@@ -11,8 +11,8 @@ pub mod health;
 pub mod kinect;
 pub mod limbic;
 pub mod percept;
-pub mod servo;
 pub mod services;
+pub mod servo;
 
 pub use fixed_str::FixedStr;
 pub use header::{Frame, FrameHeader, HeaderError};

@@ -21,7 +21,11 @@ pub fn bin(name: &str) -> PathBuf {
     // target/<profile>/deps/<test> -> target/<profile>/<name>
     let dir = exe.parent().and_then(Path::parent).expect("target dir");
     let path = dir.join(name);
-    assert!(path.is_file(), "{} is not built: run the tests with `cargo test --workspace`", path.display());
+    assert!(
+        path.is_file(),
+        "{} is not built: run the tests with `cargo test --workspace`",
+        path.display()
+    );
     path
 }
 
@@ -41,17 +45,28 @@ impl System {
         let dir = std::env::temp_dir().join(format!("bica-test-{prefix}{test}"));
         std::fs::create_dir_all(&dir).unwrap();
         let fixture = bin("bica-fixture");
-        let text = format!("[ipc]\nprefix = \"{prefix}\"\n{}\n", extra.replace("@FIXTURE@", &fixture.display().to_string()));
+        let text = format!(
+            "[ipc]\nprefix = \"{prefix}\"\n{}\n",
+            extra.replace("@FIXTURE@", &fixture.display().to_string())
+        );
         let config_file = dir.join("config.toml");
         std::fs::write(&config_file, &text).unwrap();
-        let config = bica_rt_config::load(&config_file).unwrap_or_else(|e| panic!("test config invalid: {e}"));
-        Self { dir, config_file, config }
+        let config = bica_rt_config::load(&config_file)
+            .unwrap_or_else(|e| panic!("test config invalid: {e}"));
+        Self {
+            dir,
+            config_file,
+            config,
+        }
     }
 
     /// `bica --config <file> <args>` with stdout and stderr captured.
     pub fn bica(&self, args: &[&str]) -> Command {
         let mut c = Command::new(bin("bica"));
-        c.arg("--config").arg(&self.config_file).args(args).stdin(Stdio::null());
+        c.arg("--config")
+            .arg(&self.config_file)
+            .args(args)
+            .stdin(Stdio::null());
         c
     }
 
@@ -63,7 +78,11 @@ impl System {
     /// Starts a daemon binary standalone on this system.
     pub fn daemon(&self, binary: &str, name: &str) -> Proc {
         let mut c = Command::new(bin(binary));
-        c.arg("--config").arg(&self.config_file).arg("--name").arg(name).stdin(Stdio::null());
+        c.arg("--config")
+            .arg(&self.config_file)
+            .arg("--name")
+            .arg(name)
+            .stdin(Stdio::null());
         Proc::spawn(c)
     }
 
@@ -121,7 +140,11 @@ impl Proc {
                 let _ = tx2.send(Line::Err(l));
             }
         });
-        Self { child, lines: rx, seen: Vec::new() }
+        Self {
+            child,
+            lines: rx,
+            seen: Vec::new(),
+        }
     }
 
     pub fn pid(&self) -> i32 {
@@ -129,7 +152,12 @@ impl Proc {
     }
 
     /// Waits for a JSON line on stdout that satisfies `pred`; returns it.
-    pub fn wait_json(&mut self, what: &str, timeout: Duration, mut pred: impl FnMut(&serde_json::Value) -> bool) -> serde_json::Value {
+    pub fn wait_json(
+        &mut self,
+        what: &str,
+        timeout: Duration,
+        mut pred: impl FnMut(&serde_json::Value) -> bool,
+    ) -> serde_json::Value {
         let until = Instant::now() + timeout;
         loop {
             let left = until.saturating_duration_since(Instant::now());
@@ -143,7 +171,10 @@ impl Proc {
                         return v;
                     }
                 }
-                Err(_) => panic!("timed out after {timeout:?} waiting for {what}; output so far:\n{}", self.transcript()),
+                Err(_) => panic!(
+                    "timed out after {timeout:?} waiting for {what}; output so far:\n{}",
+                    self.transcript()
+                ),
             }
         }
     }
@@ -155,7 +186,10 @@ impl Proc {
             if let Some(status) = self.child.try_wait().expect("try_wait") {
                 // drain what the reader threads still hold
                 let drain_until = Instant::now() + Duration::from_secs(2);
-                while let Ok(l) = self.lines.recv_timeout(drain_until.saturating_duration_since(Instant::now())) {
+                while let Ok(l) = self
+                    .lines
+                    .recv_timeout(drain_until.saturating_duration_since(Instant::now()))
+                {
                     self.seen.push(l);
                 }
                 return status;
@@ -163,7 +197,11 @@ impl Proc {
             while let Ok(l) = self.lines.try_recv() {
                 self.seen.push(l);
             }
-            assert!(Instant::now() < until, "process did not exit within {timeout:?}; output:\n{}", self.transcript());
+            assert!(
+                Instant::now() < until,
+                "process did not exit within {timeout:?}; output:\n{}",
+                self.transcript()
+            );
             std::thread::sleep(Duration::from_millis(10));
         }
     }
@@ -216,7 +254,9 @@ pub fn signal(pid: i32, sig: i32) {
 pub fn alive(pid: i32) -> bool {
     match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
         // the state follows the parenthesised command name
-        Ok(stat) => stat.rsplit_once(')').is_some_and(|(_, rest)| !rest.trim_start().starts_with('Z')),
+        Ok(stat) => stat
+            .rsplit_once(')')
+            .is_some_and(|(_, rest)| !rest.trim_start().starts_with('Z')),
         Err(_) => false,
     }
 }
@@ -225,12 +265,18 @@ pub fn alive(pid: i32) -> bool {
 pub fn wait_until(what: &str, timeout: Duration, mut cond: impl FnMut() -> bool) {
     let until = Instant::now() + timeout;
     while !cond() {
-        assert!(Instant::now() < until, "timed out after {timeout:?} waiting for {what}");
+        assert!(
+            Instant::now() < until,
+            "timed out after {timeout:?} waiting for {what}"
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
 }
 
 /// The `daemons` array of a status event, as (name -> entry).
 pub fn daemon_in<'a>(status: &'a serde_json::Value, name: &str) -> Option<&'a serde_json::Value> {
-    status["daemons"].as_array()?.iter().find(|d| d["name"] == name)
+    status["daemons"]
+        .as_array()?
+        .iter()
+        .find(|d| d["name"] == name)
 }

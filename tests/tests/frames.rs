@@ -25,7 +25,9 @@ bica_shm_types::impl_frame!(KinectFrameV2, "bica.KinectFrame", 2);
 fn kinect_frames_arrive_intact_and_in_order() {
     let sys = System::new("frames", "");
     let ipc = sys.ipc("test-reader");
-    let mut frames = ipc.subscriber::<KinectFrame>(sys.config.stream("kinect").unwrap()).unwrap();
+    let mut frames = ipc
+        .subscriber::<KinectFrame>(sys.config.stream("kinect").unwrap())
+        .unwrap();
     let _kinect = sys.daemon("bica-kinect", "kinect");
 
     let mut seqs = Vec::new();
@@ -35,14 +37,20 @@ fn kinect_frames_arrive_intact_and_in_order() {
             let h = f.header;
             assert_eq!(h.producer, producer_id("kinect"));
             assert_eq!(h.schema, KinectFrame::SCHEMA);
-            assert!(h.captured_ns <= h.published_ns && h.published_ns <= now_ns(), "{h:?}");
+            assert!(
+                h.captured_ns <= h.published_ns && h.published_ns <= now_ns(),
+                "{h:?}"
+            );
             // the simulation renders frame index seq-1: every byte must be what it wrote
             SimulatedKinect::verify(h.seq - 1, f).unwrap();
             seqs.push(h.seq);
         }
         seqs.len() >= 30
     });
-    assert!(seqs.windows(2).all(|w| w[1] > w[0]), "out of order: {seqs:?}");
+    assert!(
+        seqs.windows(2).all(|w| w[1] > w[0]),
+        "out of order: {seqs:?}"
+    );
     // a prompt reader with a 2-frame buffer loses nothing at 30 Hz
     let gaps = seqs.windows(2).filter(|w| w[1] != w[0] + 1).count();
     assert!(gaps <= 2, "{gaps} gaps in {seqs:?}");
@@ -55,7 +63,9 @@ fn a_reader_built_with_another_schema_is_refused() {
     let ipc = sys.ipc("test");
     let mut v1 = ipc.subscriber::<KinectFrame>(&stream).unwrap();
     let _kinect = sys.daemon("bica-kinect", "kinect");
-    wait_until("the Kinect service", SOON, || v1.receive().unwrap().is_some());
+    wait_until("the Kinect service", SOON, || {
+        v1.receive().unwrap().is_some()
+    });
 
     let err = match ipc.subscriber::<KinectFrameV2>(&stream) {
         Ok(_) => panic!("a v2 reader must be refused by a v1 service"),
@@ -69,7 +79,10 @@ fn a_reader_built_with_another_schema_is_refused() {
         other => panic!("expected a schema mismatch, got {other}"),
     }
     let text = err.to_string();
-    assert!(text.contains("schema mismatch") && text.contains("bica/kinect/frame"), "{text}");
+    assert!(
+        text.contains("schema mismatch") && text.contains("bica/kinect/frame"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -77,14 +90,22 @@ fn a_daemon_built_with_another_schema_refuses_to_start() {
     let sys = System::new("schema-daemon", "");
     let ipc = sys.ipc("test");
     // A "newer" producer holds the service with schema 2.
-    let _v2 = ipc.publisher::<KinectFrameV2>(sys.config.stream("kinect").unwrap()).unwrap();
+    let _v2 = ipc
+        .publisher::<KinectFrameV2>(sys.config.stream("kinect").unwrap())
+        .unwrap();
 
     let mut kinect = sys.daemon("bica-kinect", "kinect");
     let status = kinect.wait_exit(SOON);
-    assert!(!status.success(), "bica-kinect must refuse a service of another schema");
+    assert!(
+        !status.success(),
+        "bica-kinect must refuse a service of another schema"
+    );
     let out = kinect.transcript();
     assert!(out.contains("schema mismatch"), "{out}");
-    assert!(out.contains("bica.KinectFrame v1") && out.contains("bica.KinectFrame v2"), "{out}");
+    assert!(
+        out.contains("bica.KinectFrame v1") && out.contains("bica.KinectFrame v2"),
+        "{out}"
+    );
 }
 
 #[test]
@@ -94,7 +115,9 @@ fn a_silent_stream_is_reported_in_health_and_clears_when_it_resumes() {
         "[daemons.perception]\nbinary = \"@FIXTURE@\"\nperiod_us = 10000\nsched = \"other\"\n",
     );
     let ipc = sys.ipc("test");
-    let mut health = ipc.subscriber::<bica_shm_types::HealthFrame>(sys.config.stream("health").unwrap()).unwrap();
+    let mut health = ipc
+        .subscriber::<bica_shm_types::HealthFrame>(sys.config.stream("health").unwrap())
+        .unwrap();
     let kinect = sys.daemon("bica-kinect", "kinect");
     let _perception = sys.daemon("bica-fixture", "perception");
 
@@ -107,12 +130,21 @@ fn a_silent_stream_is_reported_in_health_and_clears_when_it_resumes() {
                     latest = Some(h);
                 }
             }
-            latest.as_ref().is_some_and(|h| cond(h))
+            latest.as_ref().is_some_and(cond)
         });
     };
-    next(&|h| h.ticks > 10 && h.silent_streams == 0, "perception running with Kinect frames flowing");
+    next(
+        &|h| h.ticks > 10 && h.silent_streams == 0,
+        "perception running with Kinect frames flowing",
+    );
     kinect.signal(libc::SIGSTOP);
-    next(&|h| h.silent_streams & 1 == 1 && h.silences >= 1, "the Kinect stream reported silent");
+    next(
+        &|h| h.silent_streams & 1 == 1 && h.silences >= 1,
+        "the Kinect stream reported silent",
+    );
     kinect.signal(libc::SIGCONT);
-    next(&|h| h.silent_streams == 0, "the Kinect stream reported back");
+    next(
+        &|h| h.silent_streams == 0,
+        "the Kinect stream reported back",
+    );
 }

@@ -88,19 +88,39 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Run { json, duration } => {
             let config = load_config(cli.config.as_deref())?;
             let duration = match duration {
-                Some(s) if !(s.is_finite() && s > 0.0) => anyhow::bail!("--duration must be a positive number of seconds, got {s}"),
+                Some(s) if !(s.is_finite() && s > 0.0) => {
+                    anyhow::bail!("--duration must be a positive number of seconds, got {s}")
+                }
                 Some(s) => Some(Duration::from_secs_f64(s)),
                 None => None,
             };
-            let ok = bica_supervisor::run(config, bica_supervisor::Options { json, duration, exe_dir: None })?;
-            Ok(if ok { ExitCode::SUCCESS } else { ExitCode::from(3) })
+            let ok = bica_supervisor::run(
+                config,
+                bica_supervisor::Options {
+                    json,
+                    duration,
+                    exe_dir: None,
+                },
+            )?;
+            Ok(if ok {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(3)
+            })
         }
-        Command::Config { command: ConfigCommand::Show } => {
+        Command::Config {
+            command: ConfigCommand::Show,
+        } => {
             let config = load_config(cli.config.as_deref())?;
-            print!("{}", toml::to_string(&config).context("serialising the configuration")?);
+            print!(
+                "{}",
+                toml::to_string(&config).context("serialising the configuration")?
+            );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Config { command: ConfigCommand::Check { file } } => match bica_rt_config::load(&file) {
+        Command::Config {
+            command: ConfigCommand::Check { file },
+        } => match bica_rt_config::load(&file) {
             Ok(_) => {
                 println!("{}: ok", file.display());
                 Ok(ExitCode::SUCCESS)
@@ -110,12 +130,16 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 Ok(ExitCode::FAILURE)
             }
         },
-        Command::Bench { command: BenchCommand::Ticks(args) } => {
+        Command::Bench {
+            command: BenchCommand::Ticks(args),
+        } => {
             let config = load_config(cli.config.as_deref())?;
             bica_bench::ticks::run(&config, cli.config.as_deref(), &args)?;
             Ok(ExitCode::SUCCESS)
         }
-        Command::Bench { command: BenchCommand::Load(args) } => {
+        Command::Bench {
+            command: BenchCommand::Load(args),
+        } => {
             let config = load_config(cli.config.as_deref())?;
             bica_bench::load::run(&config, &args)?;
             Ok(ExitCode::SUCCESS)

@@ -22,14 +22,27 @@ impl Task for Kinect {
     fn tick(&mut self, _tick: &Tick) -> anyhow::Result<()> {
         let captured = now_ns();
         let mut result = Ok(());
-        self.frames.publish(captured, |frame| result = self.source.capture(frame))?;
+        self.frames
+            .publish(captured, |frame| result = self.source.capture(frame))?;
         Ok(result?)
     }
 }
 
 fn main() -> ExitCode {
-    bica_runtime::daemon::main(DaemonSpec { default_name: "kinect", watches: &[] }, |setup| {
-        let stream = setup.config.stream("kinect").context("no [streams.kinect]")?;
-        Ok(Kinect { source: SimulatedKinect::new(), frames: setup.ipc.publisher(stream)? })
-    })
+    bica_runtime::daemon::main(
+        DaemonSpec {
+            default_name: "kinect",
+            watches: &[],
+        },
+        |setup| {
+            let stream = setup
+                .config
+                .stream("kinect")
+                .context("no [streams.kinect]")?;
+            Ok(Kinect {
+                source: SimulatedKinect::new(),
+                frames: setup.ipc.publisher(stream)?,
+            })
+        },
+    )
 }

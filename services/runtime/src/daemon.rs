@@ -71,7 +71,10 @@ pub trait Task {
 
 /// Command line every daemon accepts.
 #[derive(Debug, Parser)]
-#[command(version, about = "A bica daemon; normally started by `bica run`, which passes these options.")]
+#[command(
+    version,
+    about = "A bica daemon; normally started by `bica run`, which passes these options."
+)]
 struct Args {
     /// System configuration merged over the embedded default.
     #[arg(long, value_name = "FILE")]
@@ -92,7 +95,10 @@ where
 {
     init_logging();
     let args = Args::parse();
-    let name = args.name.clone().unwrap_or_else(|| spec.default_name.to_owned());
+    let name = args
+        .name
+        .clone()
+        .unwrap_or_else(|| spec.default_name.to_owned());
     match run(&spec, &name, args.config.as_deref(), &args.rest, make) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -106,7 +112,10 @@ where
 pub fn init_logging() {
     let filter = tracing_subscriber::EnvFilter::try_from_env("BICA_LOG")
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
 }
 
 /// Loads the embedded default, or it with `path` merged over it.
@@ -154,19 +163,33 @@ where
     let (ready_tx, ready_rx) = crossbeam_channel::bounded::<Result<RtOutcome, String>>(1);
 
     let loop_thread = {
-        let (config, daemon, name, live, stop, extra) =
-            (config.clone(), daemon.clone(), name.to_owned(), live.clone(), stop.clone(), extra.to_vec());
+        let (config, daemon, name, live, stop, extra) = (
+            config.clone(),
+            daemon.clone(),
+            name.to_owned(),
+            live.clone(),
+            stop.clone(),
+            extra.to_vec(),
+        );
         let mut outcome = outcome.clone();
         std::thread::Builder::new()
             .name(format!("rt-{name}"))
             .spawn(move || -> anyhow::Result<u64> {
                 bica_rt_config::apply_thread_settings(&daemon, &mut outcome);
                 bica_rt_config::prefault_stack(PREFAULT_STACK);
-                let built = Ipc::new(&config.ipc, &name).map_err(anyhow::Error::from).and_then(|ipc| {
-                    ipc.cleanup_dead_nodes();
-                    let task = make(&Setup { name: &name, config: &config, daemon: &daemon, ipc: &ipc, args: &extra })?;
-                    Ok((ipc, task))
-                });
+                let built = Ipc::new(&config.ipc, &name)
+                    .map_err(anyhow::Error::from)
+                    .and_then(|ipc| {
+                        ipc.cleanup_dead_nodes();
+                        let task = make(&Setup {
+                            name: &name,
+                            config: &config,
+                            daemon: &daemon,
+                            ipc: &ipc,
+                            args: &extra,
+                        })?;
+                        Ok((ipc, task))
+                    });
                 let (_ipc, mut task) = match built {
                     Ok(v) => {
                         let _ = ready_tx.send(Ok(outcome));
@@ -189,7 +212,9 @@ where
                     stop,
                 );
                 // First tick one period from now: setup work must not count as latency.
-                periodic.run(now_ns() + period, |t| task.tick(t)).map_err(|e| anyhow!("{e}"))
+                periodic
+                    .run(now_ns() + period, |t| task.tick(t))
+                    .map_err(|e| anyhow!("{e}"))
             })
             .context("spawning the loop thread")?
     };
@@ -200,7 +225,11 @@ where
             let _ = loop_thread.join();
             return Err(anyhow!("setting up {name} failed: {e}"));
         }
-        Err(_) => return Err(anyhow!("setting up {name} took longer than {SETUP_TIMEOUT:?}")),
+        Err(_) => {
+            return Err(anyhow!(
+                "setting up {name} took longer than {SETUP_TIMEOUT:?}"
+            ));
+        }
     };
     if let Some(w) = outcome.warning() {
         if supervised {
@@ -214,7 +243,9 @@ where
     let mut hk = Housekeeping::new(&config, &daemon, name, spec, &outcome)?;
     let result = hk.run(&term, &stop, &live, &stats_rx, &events_rx, &loop_thread);
     stop.store(true, Ordering::Relaxed);
-    let loop_result = loop_thread.join().map_err(|_| anyhow!("the loop thread of {name} panicked"))?;
+    let loop_result = loop_thread
+        .join()
+        .map_err(|_| anyhow!("the loop thread of {name} panicked"))?;
     result?;
     match loop_result {
         Ok(ticks) => {
@@ -231,7 +262,15 @@ where
 /// Ends this process when the supervisor ends (SIGTERM, so the daemon still cleans up).
 fn die_with_parent() -> anyhow::Result<()> {
     // SAFETY: prctl(PR_SET_PDEATHSIG) takes plain integers and touches no memory of ours.
-    let rc = unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong, 0, 0, 0) };
+    let rc = unsafe {
+        libc::prctl(
+            libc::PR_SET_PDEATHSIG,
+            libc::SIGTERM as libc::c_ulong,
+            0,
+            0,
+            0,
+        )
+    };
     if rc != 0 {
         return Err(std::io::Error::last_os_error()).context("prctl(PR_SET_PDEATHSIG)");
     }
@@ -316,21 +355,32 @@ impl<'a> Housekeeping<'a> {
         let health_period = Duration::from_millis(self.daemon.health_period_ms);
         let mut listeners = Vec::new();
         for (bit, short) in self.spec.watches.iter().enumerate().take(32) {
-            let stream = self.config.stream(short).with_context(|| format!("no [streams.{short}]"))?;
+            let stream = self
+                .config
+                .stream(short)
+                .with_context(|| format!("no [streams.{short}]"))?;
             if stream.expected_period_us == 0 {
                 continue;
             }
-            let deadline = Duration::from_micros(stream.expected_period_us * u64::from(stream.silent_after_periods));
+            let deadline = Duration::from_micros(
+                stream.expected_period_us * u64::from(stream.silent_after_periods),
+            );
             listeners.push((bit as u32, *short, deadline, self.ipc.listener(stream)?));
         }
         let waitset = WaitSetBuilder::new()
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<Svc>()
             .map_err(|e| anyhow!("creating the housekeeping wait set: {e:?}"))?;
-        let _tick_guard = waitset.attach_interval(health_period).map_err(|e| anyhow!("attaching the health interval: {e:?}"))?;
+        let _tick_guard = waitset
+            .attach_interval(health_period)
+            .map_err(|e| anyhow!("attaching the health interval: {e:?}"))?;
         let mut guards = Vec::new();
         for (_, _, deadline, listener) in &listeners {
-            guards.push(waitset.attach_deadline(listener, *deadline).map_err(|e| anyhow!("attaching a stream deadline: {e:?}"))?);
+            guards.push(
+                waitset
+                    .attach_deadline(listener, *deadline)
+                    .map_err(|e| anyhow!("attaching a stream deadline: {e:?}"))?,
+            );
         }
 
         let mut last_health = 0u64;
@@ -386,7 +436,12 @@ impl<'a> Housekeeping<'a> {
         }
     }
 
-    fn update_silence(&mut self, fresh: u32, missed: u32, listeners: &[(u32, &str, Duration, iceoryx2::port::listener::Listener<Svc>)]) {
+    fn update_silence(
+        &mut self,
+        fresh: u32,
+        missed: u32,
+        listeners: &[(u32, &str, Duration, iceoryx2::port::listener::Listener<Svc>)],
+    ) {
         for (bit, short, deadline, _) in listeners {
             let mask = 1 << bit;
             if fresh & mask != 0 && self.silent & mask != 0 {
@@ -395,7 +450,10 @@ impl<'a> Housekeeping<'a> {
             } else if missed & mask != 0 && self.silent & mask == 0 {
                 self.silent |= mask;
                 self.silences += 1;
-                self.last_error = format!("stream {short} silent for more than {} ms", deadline.as_millis());
+                self.last_error = format!(
+                    "stream {short} silent for more than {} ms",
+                    deadline.as_millis()
+                );
                 tracing::warn!(daemon = %self.name, "{}", self.last_error);
             }
         }
@@ -404,10 +462,17 @@ impl<'a> Housekeeping<'a> {
     fn log_events(&mut self, events: &crossbeam_channel::Receiver<LoopEvent>) {
         while let Ok(event) = events.try_recv() {
             match event {
-                LoopEvent::Overrun { tick, late_ns, skipped } => {
+                LoopEvent::Overrun {
+                    tick,
+                    late_ns,
+                    skipped,
+                } => {
                     self.overruns += 1;
-                    self.last_error = format!("tick {tick} overran: {} us late, {skipped} period(s) skipped", late_ns / 1_000);
-                    if self.overruns <= OVERRUNS_LOGGED || self.overruns % 1000 == 0 {
+                    self.last_error = format!(
+                        "tick {tick} overran: {} us late, {skipped} period(s) skipped",
+                        late_ns / 1_000
+                    );
+                    if self.overruns <= OVERRUNS_LOGGED || self.overruns.is_multiple_of(1000) {
                         tracing::warn!(daemon = %self.name, overruns = self.overruns, "{}", self.last_error);
                     }
                 }
@@ -417,7 +482,8 @@ impl<'a> Housekeeping<'a> {
 
     fn publish(&mut self, state: DaemonState, live: &LiveCounters) -> anyhow::Result<()> {
         self.liveness += 1;
-        let (liveness, flags, silent, silences) = (self.liveness, self.flags, self.silent, self.silences);
+        let (liveness, flags, silent, silences) =
+            (self.liveness, self.flags, self.silent, self.silences);
         let period_ns = self.daemon.period_ns();
         let (wake, exec) = (summary(&self.totals.wake), summary(&self.totals.exec));
         let (name, last_error) = (FixedStr::new(self.name), FixedStr::new(&self.last_error));
@@ -445,7 +511,13 @@ impl<'a> Housekeeping<'a> {
         Ok(())
     }
 
-    fn publish_final(&mut self, state: DaemonState, error: &str, live: &LiveCounters, stats: &crate::stats::StatsReceiver) {
+    fn publish_final(
+        &mut self,
+        state: DaemonState,
+        error: &str,
+        live: &LiveCounters,
+        stats: &crate::stats::StatsReceiver,
+    ) {
         stats.drain_into(&mut self.totals);
         self.last_error = error.to_owned();
         let _ = self.publish(state, live);

@@ -56,7 +56,11 @@ pub enum IpcError {
 }
 
 fn fail(op: &'static str, service: &str, e: impl std::fmt::Debug) -> IpcError {
-    IpcError::Iceoryx { op, service: service.to_owned(), detail: format!("{e:?}") }
+    IpcError::Iceoryx {
+        op,
+        service: service.to_owned(),
+        detail: format!("{e:?}"),
+    }
 }
 
 /// The iceoryx2 configuration of a bica system (root directory and name prefix).
@@ -88,7 +92,10 @@ impl Ipc {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<Svc>()
             .map_err(|e| fail("create node", name, e))?;
-        Ok(Self { node, producer: producer_id(name) })
+        Ok(Self {
+            node,
+            producer: producer_id(name),
+        })
     }
 
     /// The underlying iceoryx2 node.
@@ -104,7 +111,10 @@ impl Ipc {
     }
 
     /// A publisher of `T` on `stream`.
-    pub fn publisher<T: Frame>(&self, stream: &StreamConfig) -> Result<FramePublisher<T>, IpcError> {
+    pub fn publisher<T: Frame>(
+        &self,
+        stream: &StreamConfig,
+    ) -> Result<FramePublisher<T>, IpcError> {
         let service = self.pubsub::<T>(stream)?;
         let publisher = service
             .publisher_builder()
@@ -115,18 +125,30 @@ impl Ipc {
             .notifier_builder()
             .create()
             .map_err(|e| fail("create notifier", &stream.service, e))?;
-        Ok(FramePublisher { publisher, notifier, seq: 0, producer: self.producer })
+        Ok(FramePublisher {
+            publisher,
+            notifier,
+            seq: 0,
+            producer: self.producer,
+        })
     }
 
     /// A subscriber of `T` on `stream`.
-    pub fn subscriber<T: Frame>(&self, stream: &StreamConfig) -> Result<FrameSubscriber<T>, IpcError> {
+    pub fn subscriber<T: Frame>(
+        &self,
+        stream: &StreamConfig,
+    ) -> Result<FrameSubscriber<T>, IpcError> {
         let service = self.pubsub::<T>(stream)?;
         let subscriber = service
             .subscriber_builder()
             .buffer_size(stream.subscriber_buffer)
             .create()
             .map_err(|e| fail("create subscriber", &stream.service, e))?;
-        Ok(FrameSubscriber { subscriber, service: stream.service.clone(), rejected: 0 })
+        Ok(FrameSubscriber {
+            subscriber,
+            service: stream.service.clone(),
+            rejected: 0,
+        })
     }
 
     /// A listener for the "new frame" notifications of `stream`.
@@ -140,11 +162,14 @@ impl Ipc {
     fn pubsub<T: Frame>(
         &self,
         stream: &StreamConfig,
-    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<Svc, T, ()>, IpcError> {
+    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<Svc, T, ()>, IpcError>
+    {
         let name = service_name(&stream.service)?;
         let ours = schema_tag::<T>();
-        let key = AttributeKey::new(SCHEMA_KEY.as_bytes()).map_err(|e| fail("attribute key", &stream.service, e))?;
-        let value = AttributeValue::new(ours.as_bytes()).map_err(|e| fail("attribute value", &stream.service, e))?;
+        let key = AttributeKey::new(SCHEMA_KEY.as_bytes())
+            .map_err(|e| fail("attribute key", &stream.service, e))?;
+        let value = AttributeValue::new(ours.as_bytes())
+            .map_err(|e| fail("attribute value", &stream.service, e))?;
         let verifier = AttributeVerifier::new()
             .require(&key, &value)
             .map_err(|e| fail("attribute", &stream.service, e))?;
@@ -191,9 +216,14 @@ impl Ipc {
 
     /// The schema tag of an existing pub-sub service, read from its attributes.
     fn schema_of(&self, name: &ServiceName) -> Option<String> {
-        let details = Svc::details(name, self.node.config(), MessagingPattern::PublishSubscribe).ok()??;
+        let details =
+            Svc::details(name, self.node.config(), MessagingPattern::PublishSubscribe).ok()??;
         let key = AttributeKey::new(SCHEMA_KEY.as_bytes()).ok()?;
-        let tag = details.static_details.attributes().key_value(&key, 0)?.to_string();
+        let tag = details
+            .static_details
+            .attributes()
+            .key_value(&key, 0)?
+            .to_string();
         Some(tag)
     }
 }
@@ -245,8 +275,15 @@ impl<T: Frame> FramePublisher<T> {
     /// Loans a frame, zeroes it, lets `fill` write it in place, stamps the header (`seq`,
     /// `captured_ns`, producer, schema, `published_ns` last) and sends it. Returns its `seq`.
     /// The frame is never copied: `fill` writes into the shared memory subscribers read.
-    pub fn publish(&mut self, captured_ns: u64, fill: impl FnOnce(&mut T)) -> Result<u64, IpcError> {
-        let mut uninit = self.publisher.loan_uninit().map_err(|e| fail("loan", T::NAME, e))?;
+    pub fn publish(
+        &mut self,
+        captured_ns: u64,
+        fill: impl FnOnce(&mut T),
+    ) -> Result<u64, IpcError> {
+        let mut uninit = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| fail("loan", T::NAME, e))?;
         // SAFETY: `T: Pod`, so the all-zero bit pattern is a valid `T`; the whole payload is
         // zeroed before it is treated as initialised.
         let mut sample = unsafe {
@@ -263,7 +300,9 @@ impl<T: Frame> FramePublisher<T> {
         header.schema = T::SCHEMA;
         header.published_ns = now_ns();
         sample.send().map_err(|e| fail("send", T::NAME, e))?;
-        self.notifier.notify().map_err(|e| fail("notify", T::NAME, e))?;
+        self.notifier
+            .notify()
+            .map_err(|e| fail("notify", T::NAME, e))?;
         Ok(self.seq)
     }
 
@@ -287,7 +326,11 @@ impl<T: Frame> FrameSubscriber<T> {
     /// The next frame, oldest first, or `None` when there is none.
     pub fn receive(&mut self) -> Result<Option<FrameSample<T>>, IpcError> {
         loop {
-            let Some(sample) = self.subscriber.receive().map_err(|e| fail("receive", &self.service, e))? else {
+            let Some(sample) = self
+                .subscriber
+                .receive()
+                .map_err(|e| fail("receive", &self.service, e))?
+            else {
                 return Ok(None);
             };
             match sample.payload().check_schema() {

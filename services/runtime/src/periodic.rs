@@ -127,7 +127,11 @@ impl PeriodicLoop {
         while !self.stop.load(Ordering::Relaxed) {
             sleep_until_ns(planned);
             let woke = now_ns();
-            let t = Tick { index, planned_ns: planned, woke_ns: woke };
+            let t = Tick {
+                index,
+                planned_ns: planned,
+                woke_ns: woke,
+            };
             let result = tick(&t);
             let end = now_ns();
 
@@ -140,7 +144,10 @@ impl PeriodicLoop {
             self.live.ticks.fetch_add(1, Ordering::Relaxed);
             if let Err(source) = result {
                 self.stats.flush();
-                return Err(LoopError::Tick { tick: index, source });
+                return Err(LoopError::Tick {
+                    tick: index,
+                    source,
+                });
             }
 
             planned += self.period_ns;
@@ -149,16 +156,25 @@ impl PeriodicLoop {
                 planned += skipped * self.period_ns;
                 let late_ns = end - (t.planned_ns + self.deadline_ns);
                 self.stats.current().missed_periods += skipped;
-                self.live.missed_periods.fetch_add(skipped, Ordering::Relaxed);
-                let _ = self.events.try_send(LoopEvent::Overrun { tick: index, late_ns, skipped });
+                self.live
+                    .missed_periods
+                    .fetch_add(skipped, Ordering::Relaxed);
+                let _ = self.events.try_send(LoopEvent::Overrun {
+                    tick: index,
+                    late_ns,
+                    skipped,
+                });
                 if self.overrun == OverrunPolicy::Fail {
                     self.stats.flush();
-                    return Err(LoopError::Overrun { tick: index, late_ns });
+                    return Err(LoopError::Overrun {
+                        tick: index,
+                        late_ns,
+                    });
                 }
             }
 
             index += 1;
-            if index % self.flush_every == 0 {
+            if index.is_multiple_of(self.flush_every) {
                 self.stats.flush();
             }
         }
@@ -172,11 +188,28 @@ mod tests {
     use super::*;
     use crate::stats::{TickStats, stats_channel};
 
-    fn make(period_ns: u64, overrun: OverrunPolicy) -> (PeriodicLoop, crate::stats::StatsReceiver, crossbeam_channel::Receiver<LoopEvent>, Arc<AtomicBool>) {
+    fn make(
+        period_ns: u64,
+        overrun: OverrunPolicy,
+    ) -> (
+        PeriodicLoop,
+        crate::stats::StatsReceiver,
+        crossbeam_channel::Receiver<LoopEvent>,
+        Arc<AtomicBool>,
+    ) {
         let (tx, rx) = stats_channel();
         let (etx, erx) = crossbeam_channel::bounded(16);
         let stop = Arc::new(AtomicBool::new(false));
-        let l = PeriodicLoop::new(period_ns, period_ns, overrun, 10 * period_ns, tx, etx, Arc::default(), stop.clone());
+        let l = PeriodicLoop::new(
+            period_ns,
+            period_ns,
+            overrun,
+            10 * period_ns,
+            tx,
+            etx,
+            Arc::default(),
+            stop.clone(),
+        );
         (l, rx, erx, stop)
     }
 
@@ -243,13 +276,31 @@ mod tests {
             sleep_until_ns(t.planned_ns + 2 * period);
             Ok(())
         });
-        assert!(matches!(r, Err(LoopError::Overrun { tick: 0, .. })), "{r:?}");
+        assert!(
+            matches!(r, Err(LoopError::Overrun { tick: 0, .. })),
+            "{r:?}"
+        );
     }
 
     #[test]
     fn a_failing_tick_ends_the_loop_with_its_error() {
         let (mut l, _rx, _e, _stop) = make(1_000_000, OverrunPolicy::Skip);
-        let r = l.run(now_ns(), |t| if t.index == 3 { Err("sensor gone") } else { Ok(()) });
-        assert!(matches!(r, Err(LoopError::Tick { tick: 3, source: "sensor gone" })), "{r:?}");
+        let r = l.run(now_ns(), |t| {
+            if t.index == 3 {
+                Err("sensor gone")
+            } else {
+                Ok(())
+            }
+        });
+        assert!(
+            matches!(
+                r,
+                Err(LoopError::Tick {
+                    tick: 3,
+                    source: "sensor gone"
+                })
+            ),
+            "{r:?}"
+        );
     }
 }

@@ -43,7 +43,13 @@ impl TickStats {
             Histogram::new_with_bounds(1, MAX_TRACKABLE_NS, SIGFIG)
                 .expect("constant histogram bounds are valid")
         };
-        Self { wake: h(), exec: h(), ticks: 0, misses: 0, missed_periods: 0 }
+        Self {
+            wake: h(),
+            exec: h(),
+            ticks: 0,
+            misses: 0,
+            missed_periods: 0,
+        }
     }
 
     /// Records one tick.
@@ -112,11 +118,21 @@ pub fn stats_channel() -> (StatsSender, StatsReceiver) {
     let (full_tx, full_rx) = bounded(POOL + 1);
     let (empty_tx, empty_rx) = bounded(POOL + 1);
     for _ in 1..POOL {
-        empty_tx.send(Box::new(TickStats::new())).expect("fresh channel has room");
+        empty_tx
+            .send(Box::new(TickStats::new()))
+            .expect("fresh channel has room");
     }
     (
-        StatsSender { current: Box::new(TickStats::new()), full: full_tx, empty: empty_rx, parked: None },
-        StatsReceiver { full: full_rx, empty: empty_tx },
+        StatsSender {
+            current: Box::new(TickStats::new()),
+            full: full_tx,
+            empty: empty_rx,
+            parked: None,
+        },
+        StatsReceiver {
+            full: full_rx,
+            empty: empty_tx,
+        },
     )
 }
 
@@ -138,7 +154,9 @@ impl StatsSender {
             },
         };
         let full = std::mem::replace(&mut self.current, spare);
-        if let Err(TrySendError::Full(back) | TrySendError::Disconnected(back)) = self.full.try_send(full) {
+        if let Err(TrySendError::Full(back) | TrySendError::Disconnected(back)) =
+            self.full.try_send(full)
+        {
             // Housekeeping is gone (shutdown): keep the data, park the spare, allocate nothing.
             let spare = std::mem::replace(&mut self.current, back);
             self.parked = Some(spare);

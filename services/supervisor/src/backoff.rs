@@ -15,7 +15,12 @@ pub struct Backoff {
 impl Backoff {
     /// A back-off starting at `initial`.
     pub fn new(initial: Duration, max: Duration, reset_after: Duration) -> Self {
-        Self { initial, max, reset_after, next: initial }
+        Self {
+            initial,
+            max,
+            reset_after,
+            next: initial,
+        }
     }
 
     /// The delay before the restart of a daemon that had been up for `uptime`.

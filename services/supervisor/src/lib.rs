@@ -57,12 +57,23 @@ pub fn run(config: SystemConfig, options: Options) -> anyhow::Result<bool> {
     let mut report = Reporter::new(options.json);
 
     // Refuse to run twice on one system; clean what a crashed run left behind.
-    if let Some(other) = list_nodes(&config.ipc)?.iter().find(|(n, alive)| n == NODE_NAME && *alive) {
-        bail!("another `bica run` is active on this system ({} in {}, prefix {:?}); stop it first", other.0, config.ipc.root, config.ipc.prefix);
+    if let Some(other) = list_nodes(&config.ipc)?
+        .iter()
+        .find(|(n, alive)| n == NODE_NAME && *alive)
+    {
+        bail!(
+            "another `bica run` is active on this system ({} in {}, prefix {:?}); stop it first",
+            other.0,
+            config.ipc.root,
+            config.ipc.prefix
+        );
     }
     // iceoryx2 also removes dead nodes when a node is created, so count them before and after.
     let dead = |ipc_cfg| -> anyhow::Result<u64> {
-        Ok(list_nodes(ipc_cfg)?.iter().filter(|(_, alive)| !alive).count() as u64)
+        Ok(list_nodes(ipc_cfg)?
+            .iter()
+            .filter(|(_, alive)| !alive)
+            .count() as u64)
     };
     let stale = dead(&config.ipc)?;
     let ipc = Ipc::new(&config.ipc, NODE_NAME)?;
@@ -78,7 +89,12 @@ pub fn run(config: SystemConfig, options: Options) -> anyhow::Result<bool> {
     for name in &order {
         let d = &config.daemons[name];
         let program = process::find_program(name, d, options.exe_dir.as_deref())?;
-        daemons.push(Managed::new(name.clone(), d.clone(), program, &config.supervisor));
+        daemons.push(Managed::new(
+            name.clone(),
+            d.clone(),
+            program,
+            &config.supervisor,
+        ));
     }
     let health_stream = config.stream("health").context("no [streams.health]")?;
     let mut health = ipc.subscriber::<HealthFrame>(health_stream)?;
@@ -110,7 +126,10 @@ pub fn run(config: SystemConfig, options: Options) -> anyhow::Result<bool> {
         // 2. exits, hangs, restarts, starts in order
         for i in 0..daemons.len() {
             let deps_up = daemons[i].config.after.iter().all(|dep| {
-                daemons.iter().find(|m| &m.name == dep).is_none_or(|m| m.is_up())
+                daemons
+                    .iter()
+                    .find(|m| &m.name == dep)
+                    .is_none_or(|m| m.is_up())
             });
             let m = &mut daemons[i];
             if let Some(failure) = m.check(now) {
@@ -119,7 +138,10 @@ pub fn run(config: SystemConfig, options: Options) -> anyhow::Result<bool> {
                 let (cleaned, _) = ipc.cleanup_dead_nodes();
                 report.failure(m, &failure, cleaned);
                 if !m.schedule_restart(now) {
-                    exhausted = Some(format!("{} exhausted its restart budget ({} restarts); last failure: {failure}", m.name, m.restarts));
+                    exhausted = Some(format!(
+                        "{} exhausted its restart budget ({} restarts); last failure: {failure}",
+                        m.name, m.restarts
+                    ));
                 }
             }
             if exhausted.is_some() {

@@ -88,7 +88,11 @@ impl Managed {
             pid: None,
             restarts: 0,
             max_restarts: s.restart.max_restarts,
-            backoff: Backoff::new(ms(s.restart.backoff_initial_ms), ms(s.restart.backoff_max_ms), ms(s.restart.backoff_reset_ms)),
+            backoff: Backoff::new(
+                ms(s.restart.backoff_initial_ms),
+                ms(s.restart.backoff_max_ms),
+                ms(s.restart.backoff_reset_ms),
+            ),
             next_start: now,
             spawned_at: now,
             last_health: None,
@@ -127,7 +131,8 @@ impl Managed {
         self.last_health_at = now;
         match self.rate_base {
             Some((ticks, at)) if now.duration_since(at) >= Duration::from_millis(500) => {
-                self.tick_rate_hz = frame.ticks.saturating_sub(ticks) as f64 / now.duration_since(at).as_secs_f64();
+                self.tick_rate_hz =
+                    frame.ticks.saturating_sub(ticks) as f64 / now.duration_since(at).as_secs_f64();
                 self.rate_base = Some((frame.ticks, now));
             }
             None => self.rate_base = Some((frame.ticks, now)),
@@ -147,13 +152,22 @@ impl Managed {
         }
         match self.phase {
             Phase::Starting if now.duration_since(self.spawned_at) > self.start_timeout => {
-                Some(format!("published no health within {} ms of starting", self.start_timeout.as_millis()))
+                Some(format!(
+                    "published no health within {} ms of starting",
+                    self.start_timeout.as_millis()
+                ))
             }
             Phase::Running if now.duration_since(self.last_health_at) > self.health_timeout => {
-                Some(format!("hung: no health frame for {} ms", now.duration_since(self.last_health_at).as_millis()))
+                Some(format!(
+                    "hung: no health frame for {} ms",
+                    now.duration_since(self.last_health_at).as_millis()
+                ))
             }
             Phase::Running if now.duration_since(self.last_progress_at) > self.progress_timeout => {
-                Some(format!("hung: its loop has not ticked for {} ms", now.duration_since(self.last_progress_at).as_millis()))
+                Some(format!(
+                    "hung: its loop has not ticked for {} ms",
+                    now.duration_since(self.last_progress_at).as_millis()
+                ))
             }
             _ => None,
         }
@@ -203,7 +217,12 @@ impl Managed {
             // stops the daemons in order.
             .process_group(0)
             .spawn()
-            .map_err(|e| std::io::Error::new(e.kind(), format!("cannot start {}: {e}", self.program.display())))?;
+            .map_err(|e| {
+                std::io::Error::new(
+                    e.kind(),
+                    format!("cannot start {}: {e}", self.program.display()),
+                )
+            })?;
         let now = Instant::now();
         self.pid = Some(child.id());
         self.child = Some(child);
@@ -220,7 +239,9 @@ impl Managed {
     /// SIGTERM, then SIGKILL if the daemon has not exited within `timeout`.
     pub fn stop(&mut self, timeout: Duration) -> Ended {
         self.phase = Phase::Stopped;
-        let Some(mut child) = self.child.take() else { return Ended::Clean(None) };
+        let Some(mut child) = self.child.take() else {
+            return Ended::Clean(None);
+        };
         if let Ok(Some(status)) = child.try_wait() {
             return Ended::Clean(status.code());
         }
@@ -240,7 +261,11 @@ impl Managed {
 
     /// Seconds since the current process started (0 when not running).
     pub fn uptime(&self, now: Instant) -> Duration {
-        if self.child.is_some() { now.duration_since(self.spawned_at) } else { Duration::ZERO }
+        if self.child.is_some() {
+            now.duration_since(self.spawned_at)
+        } else {
+            Duration::ZERO
+        }
     }
 }
 

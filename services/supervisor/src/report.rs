@@ -17,7 +17,10 @@ pub struct Reporter {
 
 impl Reporter {
     pub fn new(json: bool) -> Self {
-        Self { json, tty: std::io::stdout().is_terminal() }
+        Self {
+            json,
+            tty: std::io::stdout().is_terminal(),
+        }
     }
 
     fn emit(&self, value: serde_json::Value) {
@@ -42,12 +45,18 @@ impl Reporter {
         if self.json {
             self.emit(json!({"event": "stale_cleanup", "cleaned": cleaned, "failed": failed}));
         }
-        tracing::info!(cleaned, failed, "removed shared-memory resources of dead processes");
+        tracing::info!(
+            cleaned,
+            failed,
+            "removed shared-memory resources of dead processes"
+        );
     }
 
     pub fn started(&mut self, m: &Managed) {
         if self.json {
-            self.emit(json!({"event": "started", "daemon": m.name, "pid": m.pid, "restarts": m.restarts}));
+            self.emit(
+                json!({"event": "started", "daemon": m.name, "pid": m.pid, "restarts": m.restarts}),
+            );
         }
         tracing::info!(daemon = %m.name, pid = m.pid, restarts = m.restarts, "started");
     }
@@ -98,13 +107,20 @@ impl Reporter {
 
     pub fn summary(&mut self, daemons: &[Managed], ran: Duration, exhausted: Option<&str>) {
         if self.json {
-            let list: Vec<_> = daemons.iter().map(|m| status_json(m, Instant::now())).collect();
+            let list: Vec<_> = daemons
+                .iter()
+                .map(|m| status_json(m, Instant::now()))
+                .collect();
             self.emit(json!({"event": "summary", "seconds": ran.as_secs_f64(), "ok": exhausted.is_none(), "error": exhausted, "daemons": list}));
             return;
         }
         let mut out = std::io::stdout().lock();
         let _ = writeln!(out, "\nbica ran {:.1} s", ran.as_secs_f64());
-        let _ = writeln!(out, "{:<12} {:>8} {:>8} {:>10} {:>8} {:>10} {:>10} {:>10}  last failure", "daemon", "restarts", "ticks", "misses", "skipped", "wake p99", "wake max", "exec p99");
+        let _ = writeln!(
+            out,
+            "{:<12} {:>8} {:>8} {:>10} {:>8} {:>10} {:>10} {:>10}  last failure",
+            "daemon", "restarts", "ticks", "misses", "skipped", "wake p99", "wake max", "exec p99"
+        );
         for m in daemons {
             let h = m.last_health;
             let _ = writeln!(

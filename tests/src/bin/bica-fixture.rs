@@ -31,19 +31,36 @@ impl Task for Fixture {
 }
 
 fn main() -> ExitCode {
-    bica_runtime::daemon::main(DaemonSpec { default_name: "fixture", watches: &["kinect"] }, |setup| {
-        let mut exit_at_ns = None;
-        let mut args = setup.args.iter();
-        while let Some(a) = args.next() {
-            match a.as_str() {
-                "--exit-after-ms" => {
-                    let ms: u64 = args.next().context("--exit-after-ms needs a value")?.parse().context("--exit-after-ms")?;
-                    exit_at_ns = Some(now_ns() + ms * 1_000_000);
+    bica_runtime::daemon::main(
+        DaemonSpec {
+            default_name: "fixture",
+            watches: &["kinect"],
+        },
+        |setup| {
+            let mut exit_at_ns = None;
+            let mut args = setup.args.iter();
+            while let Some(a) = args.next() {
+                match a.as_str() {
+                    "--exit-after-ms" => {
+                        let ms: u64 = args
+                            .next()
+                            .context("--exit-after-ms needs a value")?
+                            .parse()
+                            .context("--exit-after-ms")?;
+                        exit_at_ns = Some(now_ns() + ms * 1_000_000);
+                    }
+                    other => bail!("unknown fixture argument {other:?}"),
                 }
-                other => bail!("unknown fixture argument {other:?}"),
             }
-        }
-        let stream = setup.config.stream("kinect").context("no [streams.kinect]")?;
-        Ok(Fixture { frames: setup.ipc.subscriber(stream)?, seen: 0, exit_at_ns })
-    })
+            let stream = setup
+                .config
+                .stream("kinect")
+                .context("no [streams.kinect]")?;
+            Ok(Fixture {
+                frames: setup.ipc.subscriber(stream)?,
+                seen: 0,
+                exit_at_ns,
+            })
+        },
+    )
 }

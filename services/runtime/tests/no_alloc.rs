@@ -1,0 +1,149 @@
+//! The hot path never allocates: the periodic loop with its statistics hand-over, and publishing
+//! and receiving frames, checked with a counting global allocator.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use bica_rt_config::OverrunPolicy;
+use bica_runtime::clock::now_ns;
+use bica_runtime::periodic::{LiveCounters, PeriodicLoop};
+use bica_runtime::stats::{TickStats, stats_channel};
+
+struct Counting;
+
+thread_local! {
+    static WATCH: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator; the counters are
+// const-initialised thread-locals without destructors, so touching them never allocates.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if WATCH.with(Cell::get) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        // SAFETY: forwarded with the caller's layout.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        if WATCH.with(Cell::get) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        // SAFETY: forwarded with the caller's pointer and layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if WATCH.with(Cell::get) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        // SAFETY: forwarded with the caller's arguments.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOC: Counting = Counting;
+
+/// Allocations (and frees) made by this thread while `f` runs.
+fn allocations(f: impl FnOnce()) -> u64 {
+    COUNT.with(|c| c.set(0));
+    WATCH.with(|w| w.set(true));
+    f();
+    WATCH.with(|w| w.set(false));
+    COUNT.with(Cell::get)
+}
+
+#[test]
+fn the_periodic_loop_does_not_allocate() {
+    let (tx, rx) = stats_channel();
+    let (etx, _erx) = crossbeam_channel::bounded(64);
+    let stop = Arc::new(AtomicBool::new(false));
+    // flush every 5 ticks so the hand-over runs many times
+    let mut l = PeriodicLoop::new(
+        500_000,
+        500_000,
+        OverrunPolicy::Skip,
+        2_500_000,
+        tx,
+        etx,
+        Arc::new(LiveCounters::default()),
+        stop.clone(),
+    );
+    let housekeeping = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let mut totals = TickStats::new();
+            while !stop.load(Ordering::Relaxed) {
+                rx.drain_into(&mut totals);
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+            rx.drain_into(&mut totals);
+            totals.ticks
+        })
+    };
+    let mut ticks = 0;
+    let n = allocations(|| {
+        ticks = l
+            .run::<()>(now_ns(), |t| {
+                if t.index == 199 {
+                    stop.store(true, Ordering::Relaxed);
+                }
+                Ok(())
+            })
+            .unwrap();
+    });
+    assert_eq!(ticks, 200);
+    assert_eq!(n, 0, "the loop allocated {n} times");
+    assert!(housekeeping.join().unwrap() > 0);
+}
+
+/// iceoryx2 0.10 puts the shared state of each loaned sample in a reference-counted box (its
+/// issue #101 tracks a custom allocator for it): one small allocation and its free per publish,
+/// served from the allocator's per-thread cache. This test pins that bound, so any further
+/// allocation on the send or receive path fails it, and receiving allocates nothing at all.
+#[test]
+fn publishing_allocates_one_small_object_per_frame_and_receiving_none() {
+    let config = bica_rt_config::load_str(
+        "t",
+        &format!("[ipc]\nprefix = \"na{}_\"\n", std::process::id()),
+    )
+    .unwrap();
+    let ipc = bica_runtime::Ipc::new(&config.ipc, "no-alloc").unwrap();
+    let stream = config.stream("health").unwrap();
+    let mut publisher = ipc
+        .publisher::<bica_shm_types::HealthFrame>(stream)
+        .unwrap();
+    let mut subscriber = ipc
+        .subscriber::<bica_shm_types::HealthFrame>(stream)
+        .unwrap();
+    // the first send connects the subscriber: set-up work, not the steady state
+    publisher.publish(now_ns(), |_| {}).unwrap();
+    while subscriber.receive().unwrap().is_some() {}
+
+    const FRAMES: u64 = 100;
+    let sent = allocations(|| {
+        for i in 0..FRAMES {
+            publisher.publish(now_ns(), |h| h.ticks = i).unwrap();
+        }
+    });
+    let mut received = 0;
+    let got = allocations(|| {
+        while let Some(s) = subscriber.receive().unwrap() {
+            assert!(s.payload().ticks < FRAMES);
+            received += 1;
+        }
+    });
+    assert_eq!(
+        received,
+        (FRAMES as usize).min(stream.subscriber_buffer),
+        "the subscriber buffer holds the newest frames"
+    );
+    assert!(
+        sent <= 2 * FRAMES,
+        "publishing {FRAMES} frames made {sent} allocations and frees"
+    );
+    assert_eq!(got, 0, "receiving allocated {got} times");
+}
