@@ -47,10 +47,10 @@ pub struct TicksArgs {
     /// Share of each core the load process keeps busy, 0-100.
     #[arg(long, default_value_t = 50)]
     pub burn_percent: u8,
-    /// Directory for the .hgrm histograms and the plot.
+    /// Directory for the .hgrm histograms, the plot (ticks.png) and report.json.
     #[arg(long, default_value = "target/bench-ticks")]
     pub out: PathBuf,
-    /// Print every figure as one JSON object on stdout.
+    /// Print every figure as one JSON object on stdout (it is also written to `<out>/report.json`).
     #[arg(long)]
     pub json: bool,
 }
@@ -375,6 +375,10 @@ pub fn run(
         load_exit,
         files,
     };
+    let json_path = args.out.join("report.json");
+    let mut report = report;
+    report.files.push(json_path.display().to_string());
+    std::fs::write(&json_path, serde_json::to_string_pretty(&report)?).with_context(|| format!("writing {}", json_path.display()))?;
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
