@@ -9,6 +9,7 @@
 //! CPU. A third thread receives the load's 64 B and 1.5 MB frames and records their
 //! publish-to-receive latency: with zero-copy transport the two are about the same.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 use std::sync::Arc;
@@ -266,20 +267,32 @@ pub fn run(
     let began = Instant::now();
     let length = Duration::from_secs_f64(args.seconds);
     let mut last_progress = Instant::now();
+    let tty = std::io::stderr().is_terminal();
+    // A live line on a terminal; a line every 5 s in a log.
+    let every = if tty {
+        Duration::from_secs(1)
+    } else {
+        Duration::from_secs(5)
+    };
     while began.elapsed() < length {
         std::thread::sleep(Duration::from_millis(50));
         stats_rx.drain_into(&mut runtime_stats);
-        if !args.json && last_progress.elapsed() >= Duration::from_secs(1) {
+        if !args.json && last_progress.elapsed() >= every {
             last_progress = Instant::now();
-            eprint!(
-                "\rbench ticks: {:>4.0}/{:.0} s, {} ticks",
+            let line = format!(
+                "bench ticks: {:>4.0}/{:.0} s, {} ticks",
                 began.elapsed().as_secs_f64(),
                 args.seconds,
                 live.ticks.load(Ordering::Relaxed)
             );
+            if tty {
+                eprint!("\r{line}");
+            } else {
+                eprintln!("{line}");
+            }
         }
     }
-    if !args.json {
+    if !args.json && tty {
         eprintln!();
     }
     stop.store(true, Ordering::Relaxed);
@@ -378,7 +391,8 @@ pub fn run(
     let json_path = args.out.join("report.json");
     let mut report = report;
     report.files.push(json_path.display().to_string());
-    std::fs::write(&json_path, serde_json::to_string_pretty(&report)?).with_context(|| format!("writing {}", json_path.display()))?;
+    std::fs::write(&json_path, serde_json::to_string_pretty(&report)?)
+        .with_context(|| format!("writing {}", json_path.display()))?;
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {

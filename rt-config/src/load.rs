@@ -71,7 +71,14 @@ fn merge(base: &mut toml::Table, overlay: toml::Table) {
 fn shape(e: &serde_path_to_error::Error<toml::de::Error>) -> Problem {
     // The path already ends in the offending key, unknown keys included.
     let key = e.path().to_string();
-    let message = e.inner().to_string().trim().to_owned();
+    // toml appends "in `<table>`" on a second line; the key path already says where.
+    let message = e.inner().to_string();
+    let message = message
+        .split("\nin `")
+        .next()
+        .unwrap_or_default()
+        .trim()
+        .to_owned();
     let (problem, allowed) = match message.split_once(", expected ") {
         Some((p, a)) => (p.to_owned(), a.to_owned()),
         None => (message, String::new()),
@@ -108,6 +115,7 @@ mod tests {
         let p = &e.problems()[0];
         assert_eq!(p.key, "daemons.kinect.perod_us");
         assert!(p.allowed.contains("period_us"), "{p}");
+        assert!(!p.allowed.contains('\n'), "one line per problem: {p:?}");
         assert!(e.to_string().starts_with("x.toml: "), "{e}");
     }
 

@@ -11,7 +11,11 @@ fn the_latency_harness_measures_both_loops_and_both_frame_sizes() {
     cmd.arg(&out);
     let mut p = bica_tests::Proc::spawn(cmd);
     assert!(p.wait_exit(SOON * 2).success(), "{}", p.transcript());
-    let report = p.json_lines().into_iter().next().expect("a JSON report on stdout");
+    let report = p
+        .json_lines()
+        .into_iter()
+        .next()
+        .expect("a JSON report on stdout");
 
     for side in ["runtime", "baseline"] {
         let count = report[side]["wake"]["count"].as_u64().unwrap();
@@ -27,9 +31,19 @@ fn the_latency_harness_measures_both_loops_and_both_frame_sizes() {
     assert_eq!(report["out_of_order"], 0);
     assert_eq!(report["load_exit"], "exited cleanly");
     for key in ["p50", "p90", "p99", "p999", "max"] {
-        assert!(report["ratio"][key].as_f64().is_some_and(f64::is_finite), "ratio {key}: {report}");
+        assert!(
+            report["ratio"][key].as_f64().is_some_and(f64::is_finite),
+            "ratio {key}: {report}"
+        );
     }
-    for f in ["runtime.hgrm", "baseline.hgrm", "transport-64B.hgrm", "transport-1.5MB.hgrm", "ticks.png", "report.json"] {
+    for f in [
+        "runtime.hgrm",
+        "baseline.hgrm",
+        "transport-64B.hgrm",
+        "transport-1.5MB.hgrm",
+        "ticks.png",
+        "report.json",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let hgrm = std::fs::read_to_string(out.join("runtime.hgrm")).unwrap();
