@@ -30,11 +30,18 @@ pub fn load_str(file: &str, text: &str) -> Result<SystemConfig, ConfigError> {
     let overlay = parse(file, text)?;
     merge(&mut merged, overlay);
 
-    let config: SystemConfig = serde_path_to_error::deserialize(toml::Value::Table(merged))
+    let mut config: SystemConfig = serde_path_to_error::deserialize(toml::Value::Table(merged))
         .map_err(|e| ConfigError::Invalid {
             file: file.to_owned(),
             problems: vec![shape(&e)],
         })?;
+    for (short, stream) in &mut config.streams {
+        if stream.service.is_empty()
+            && let Some(name) = bica_shm_types::services::default_service(short)
+        {
+            stream.service = name.to_owned();
+        }
+    }
 
     let problems = validate::check(&config);
     if problems.is_empty() {
@@ -99,6 +106,20 @@ mod tests {
         let c = load_default().expect("default must load");
         assert!(c.daemons.contains_key("kinect"));
         assert!(c.stream("kinect").is_some());
+    }
+
+    #[test]
+    fn stream_services_default_to_the_shared_constants() {
+        let c = load_default().unwrap();
+        for (short, name) in bica_shm_types::services::STREAMS {
+            assert_eq!(
+                c.stream(short).map(|s| s.service.as_str()),
+                Some(*name),
+                "streams.{short}"
+            );
+        }
+        let renamed = load_str("x.toml", "[streams.kinect]\nservice = \"lab/kinect\"\n").unwrap();
+        assert_eq!(renamed.stream("kinect").unwrap().service, "lab/kinect");
     }
 
     #[test]

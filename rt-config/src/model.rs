@@ -153,7 +153,8 @@ impl DaemonConfig {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StreamConfig {
-    /// The iceoryx2 service name (defaults live in `bica_shm_types::services`).
+    /// The iceoryx2 service name. Default: the stream's name in `bica_shm_types::services`.
+    #[serde(default)]
     pub service: String,
     /// Frames a subscriber can hold unread; the oldest is overwritten when full.
     pub subscriber_buffer: usize,

@@ -161,7 +161,13 @@ pub(crate) fn check(c: &SystemConfig) -> Vec<Problem> {
 
     for (name, st) in &c.streams {
         let key = |field: &str| format!("streams.{name}.{field}");
-        if st.service.is_empty() || st.service.len() > MAX_SERVICE_NAME || !st.service.is_ascii() {
+        if st.service.is_empty() {
+            bad(
+                key("service"),
+                "is missing: bica has no default service name for this stream".into(),
+                "1-255 ASCII characters",
+            );
+        } else if st.service.len() > MAX_SERVICE_NAME || !st.service.is_ascii() {
             bad(
                 key("service"),
                 format!("{:?} is not a usable service name", st.service),

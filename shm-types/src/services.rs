@@ -24,15 +24,24 @@ pub const BENCH_SMALL: &str = "bica/bench/small";
 /// The latency harness's Kinect-sized transport probe.
 pub const BENCH_LARGE: &str = "bica/bench/large";
 
-/// All the stream names the configuration knows, for validation and `bica config show`.
-pub const ALL: &[&str] = &[
-    KINECT,
-    PERCEPT,
-    LIMBIC_STATE,
-    ACTION_SELECTION,
-    SERVO_COMMANDS,
-    SERVO_STATES,
-    HEALTH,
-    BENCH_SMALL,
-    BENCH_LARGE,
+/// Every stream by its short name in the configuration (`[streams.<short>]`), with its default
+/// service name. The configuration takes its `service` defaults from here.
+pub const STREAMS: &[(&str, &str)] = &[
+    ("kinect", KINECT),
+    ("percept", PERCEPT),
+    ("limbic_state", LIMBIC_STATE),
+    ("action_selection", ACTION_SELECTION),
+    ("servo_commands", SERVO_COMMANDS),
+    ("servo_states", SERVO_STATES),
+    ("health", HEALTH),
+    ("bench_small", BENCH_SMALL),
+    ("bench_large", BENCH_LARGE),
 ];
+
+/// The default service name of the stream with this short name.
+pub fn default_service(short: &str) -> Option<&'static str> {
+    STREAMS
+        .iter()
+        .find(|(s, _)| *s == short)
+        .map(|(_, name)| *name)
+}

@@ -23,7 +23,9 @@ bica_shm_types::impl_frame!(KinectFrameV2, "bica.KinectFrame", 2);
 
 #[test]
 fn kinect_frames_arrive_intact_and_in_order() {
-    let sys = System::new("frames", "");
+    // Room for eight frames: the test thread polls, and on a loaded 2-core machine it may be
+    // descheduled for longer than two periods; the daemon must not be blamed for that.
+    let sys = System::new("frames", "[streams.kinect]\nsubscriber_buffer = 8\n");
     let ipc = sys.ipc("test-reader");
     let mut frames = ipc
         .subscriber::<KinectFrame>(sys.config.stream("kinect").unwrap())
@@ -51,9 +53,9 @@ fn kinect_frames_arrive_intact_and_in_order() {
         seqs.windows(2).all(|w| w[1] > w[0]),
         "out of order: {seqs:?}"
     );
-    // a prompt reader with a 2-frame buffer loses nothing at 30 Hz
+    // with an 8-frame buffer a polling reader loses nothing at 30 Hz
     let gaps = seqs.windows(2).filter(|w| w[1] != w[0] + 1).count();
-    assert!(gaps <= 2, "{gaps} gaps in {seqs:?}");
+    assert_eq!(gaps, 0, "frames lost: {seqs:?}");
 }
 
 #[test]
