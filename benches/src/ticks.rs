@@ -174,7 +174,7 @@ pub fn run(
         sched: SchedPolicy::Fifo,
         priority: args.priority,
         lock_memory: true,
-        ..placeholder()
+        ..DaemonConfig::new(args.period_us)
     };
     let mut outcome = RtOutcome::default();
     bica_rt_config::lock_memory(&loop_cfg, &mut outcome);
@@ -519,7 +519,7 @@ fn receive_transport(
             cpus: vec![],
             sched: SchedPolicy::Fifo,
             priority,
-            ..placeholder()
+            ..DaemonConfig::new(1000)
         };
         let mut outcome = RtOutcome::default();
         bica_rt_config::apply_thread_settings(&rx_cfg, &mut outcome);
@@ -570,29 +570,21 @@ fn receive_transport(
             |id| {
                 if id.has_event_from(&g_small) {
                     let _ = small_l.try_wait(|_| {});
-                    while let Ok(Some(s)) = small_sub.receive() {
-                        let now = now_ns();
-                        let h = s.payload().header;
-                        t.small
-                            .saturating_record(now.saturating_sub(h.published_ns).max(1));
-                        if h.seq <= last_small {
-                            t.out_of_order += 1;
-                        }
-                        last_small = h.seq;
-                    }
+                    record(
+                        &mut small_sub,
+                        &mut t.small,
+                        &mut last_small,
+                        &mut t.out_of_order,
+                    );
                 }
                 if id.has_event_from(&g_large) {
                     let _ = large_l.try_wait(|_| {});
-                    while let Ok(Some(s)) = large_sub.receive() {
-                        let now = now_ns();
-                        let h = s.payload().header;
-                        t.large
-                            .saturating_record(now.saturating_sub(h.published_ns).max(1));
-                        if h.seq <= last_large {
-                            t.out_of_order += 1;
-                        }
-                        last_large = h.seq;
-                    }
+                    record(
+                        &mut large_sub,
+                        &mut t.large,
+                        &mut last_large,
+                        &mut t.out_of_order,
+                    );
                 }
                 CallbackProgression::Continue
             },
@@ -602,19 +594,21 @@ fn receive_transport(
     Ok(t)
 }
 
-fn placeholder() -> DaemonConfig {
-    DaemonConfig {
-        enabled: true,
-        binary: None,
-        args: vec![],
-        after: vec![],
-        period_us: 1000,
-        deadline_us: None,
-        overrun: OverrunPolicy::Skip,
-        cpus: vec![],
-        sched: SchedPolicy::Other,
-        priority: 0,
-        lock_memory: false,
-        health_period_ms: 100,
+/// Records the publish-to-receive latency of every waiting frame, counting any that arrive out
+/// of order.
+fn record<T: bica_shm_types::Frame>(
+    sub: &mut bica_runtime::FrameSubscriber<T>,
+    latency: &mut Histogram<u64>,
+    last_seq: &mut u64,
+    out_of_order: &mut u64,
+) {
+    while let Ok(Some(sample)) = sub.receive() {
+        let now = now_ns();
+        let h = *sample.payload().header();
+        latency.saturating_record(now.saturating_sub(h.published_ns).max(1));
+        if h.seq <= *last_seq {
+            *out_of_order += 1;
+        }
+        *last_seq = h.seq;
     }
 }

@@ -138,6 +138,24 @@ fn health_period() -> u64 {
 }
 
 impl DaemonConfig {
+    /// A daemon of `period_us` with every other key at the default a TOML section would get.
+    pub fn new(period_us: u64) -> Self {
+        Self {
+            enabled: yes(),
+            binary: None,
+            args: Vec::new(),
+            after: Vec::new(),
+            period_us,
+            deadline_us: None,
+            overrun: skip(),
+            cpus: Vec::new(),
+            sched: other(),
+            priority: 0,
+            lock_memory: false,
+            health_period_ms: health_period(),
+        }
+    }
+
     /// The deadline in nanoseconds (the period when none is set).
     pub fn deadline_ns(&self) -> u64 {
         self.deadline_us.unwrap_or(self.period_us) * 1_000
