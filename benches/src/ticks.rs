@@ -169,7 +169,6 @@ pub fn run(
     ipc_cfg.prefix = prefix.clone();
 
     let loop_cfg = DaemonConfig {
-        period_us: args.period_us,
         cpus: vec![cpu],
         sched: SchedPolicy::Fifo,
         priority: args.priority,
@@ -516,7 +515,6 @@ fn receive_transport(
 ) -> Result<Transport, String> {
     let setup = || -> anyhow::Result<_> {
         let rx_cfg = DaemonConfig {
-            cpus: vec![],
             sched: SchedPolicy::Fifo,
             priority,
             ..DaemonConfig::new(1000)

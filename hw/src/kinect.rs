@@ -56,20 +56,29 @@ impl SimulatedKinect {
         (first, (next - first) as usize)
     }
 
-    fn rgb(index: u64, i: usize) -> u8 {
-        let pixel = i / 3;
-        let (x, y) = (pixel % RGB_WIDTH, pixel / RGB_WIDTH);
-        ((x + y + (i % 3) * 85) as u64 + index * 4) as u8
+    /// Row `y` of the colour image: a diagonal gradient per channel that moves with the frame.
+    fn rgb_row(index: u64, y: usize, row: &mut [u8]) {
+        let shift = (index * 4) as usize;
+        for (x, px) in row.chunks_exact_mut(3).enumerate() {
+            let base = x + y + shift;
+            px[0] = base as u8;
+            px[1] = (base + 85) as u8;
+            px[2] = (base + 170) as u8;
+        }
     }
 
-    fn depth(index: u64, i: usize) -> u16 {
-        let (x, y) = ((i % DEPTH_WIDTH) as i64, (i / DEPTH_WIDTH) as i64);
+    /// Row `y` of the depth image: a plane with a person-sized disc that sweeps left and right.
+    fn depth_row(index: u64, y: usize, row: &mut [u16]) {
         let cx = 320 + ((index % 120) as i64 - 60) * 2;
-        let (dx, dy) = (x - cx, y - 260);
-        if dx * dx + dy * dy < 90 * 90 {
-            700
-        } else {
-            1000 + (y as u16 & 0x1ff)
+        let dy = y as i64 - 260;
+        let far = 1000 + (y as u16 & 0x1ff);
+        for (x, d) in row.iter_mut().enumerate() {
+            let dx = x as i64 - cx;
+            *d = if dx * dx + dy * dy < 90 * 90 {
+                700
+            } else {
+                far
+            };
         }
     }
 
@@ -90,11 +99,11 @@ impl SimulatedKinect {
         frame.accel = [0.0, -9.81, 0.0];
         frame.tilt_deg = 0.0;
         frame.flags = flags::HAS_RGB | flags::HAS_DEPTH | flags::SIMULATED;
-        for (i, px) in frame.rgb.iter_mut().enumerate() {
-            *px = Self::rgb(index, i);
+        for (y, row) in frame.rgb.chunks_exact_mut(RGB_WIDTH * 3).enumerate() {
+            Self::rgb_row(index, y, row);
         }
-        for (i, d) in frame.depth.iter_mut().enumerate() {
-            *d = Self::depth(index, i);
+        for (y, row) in frame.depth.chunks_exact_mut(DEPTH_WIDTH).enumerate() {
+            Self::depth_row(index, y, row);
         }
         frame.skeleton_count = 1;
         let person = &mut frame.skeletons[0];
@@ -119,12 +128,19 @@ impl SimulatedKinect {
     /// Checks that `frame` holds exactly what [`Self::render`] wrote for frame `index`.
     pub fn verify(index: u64, frame: &KinectFrame) -> Result<(), Corruption> {
         let bad = |field, at| Err(Corruption { index, field, at });
-        if let Some(at) = (0..frame.rgb.len()).find(|&i| frame.rgb[i] != Self::rgb(index, i)) {
-            return bad("rgb", at);
+        let mut rgb = [0u8; RGB_WIDTH * 3];
+        for (y, row) in frame.rgb.chunks_exact(RGB_WIDTH * 3).enumerate() {
+            Self::rgb_row(index, y, &mut rgb);
+            if let Some(x) = row.iter().zip(&rgb).position(|(a, b)| a != b) {
+                return bad("rgb", y * RGB_WIDTH * 3 + x);
+            }
         }
-        if let Some(at) = (0..frame.depth.len()).find(|&i| frame.depth[i] != Self::depth(index, i))
-        {
-            return bad("depth", at);
+        let mut depth = [0u16; DEPTH_WIDTH];
+        for (y, row) in frame.depth.chunks_exact(DEPTH_WIDTH).enumerate() {
+            Self::depth_row(index, y, &mut depth);
+            if let Some(x) = row.iter().zip(&depth).position(|(a, b)| a != b) {
+                return bad("depth", y * DEPTH_WIDTH + x);
+            }
         }
         if frame.skeleton_count != 1 || frame.skeletons[0].state != tracking::TRACKED {
             return bad("skeletons", 0);

@@ -183,7 +183,9 @@ pub fn run(config: SystemConfig, options: Options) -> anyhow::Result<bool> {
     if cleaned > 0 {
         report.stale_cleanup(cleaned, 0);
     }
-    let _ = std::fs::remove_file(&config_file);
+    if let Some(dir) = config_file.parent() {
+        let _ = std::fs::remove_dir_all(dir);
+    }
     report.summary(&daemons, started.elapsed(), exhausted.as_deref());
     Ok(exhausted.is_none())
 }

@@ -161,18 +161,19 @@ fn rt_label(flags: u32) -> &'static str {
 fn status_line(m: &Managed, now: Instant) -> String {
     let h = m.last_health;
     format!(
-        "{:<12} {:<9} pid {:<7} restarts {:<2} {:>7.1} Hz  misses {:<5} wake p99 {:>9}  exec p99 {:>9}  {:<11} {}",
+        "{:<12} {:<9} pid {:<7} up {:>7.1} s  restarts {:<2} {:>7.1} Hz  misses {:<5} wake p99 {:>9}  exec p99 {:>9}  {:<11} {}",
         m.name,
         m.phase.as_str(),
         m.pid.map_or("-".into(), |p| p.to_string()),
+        m.uptime(now).as_secs_f64(),
         m.restarts,
         m.tick_rate_hz,
         h.map_or(0, |h| h.deadline_misses),
         us(h.map_or(0, |h| h.wake_latency.p99_ns)),
         us(h.map_or(0, |h| h.exec_time.p99_ns)),
         h.map_or("-", |h| rt_label(h.rt_flags)),
-        match (h.map(|h| h.last_error), m.uptime(now)) {
-            (Some(e), _) if !e.is_empty() => format!("last: {e}"),
+        match h.map(|h| h.last_error) {
+            Some(e) if !e.is_empty() => format!("last: {e}"),
             _ => String::new(),
         }
     )
