@@ -195,6 +195,20 @@ mod tests {
     }
 
     #[test]
+    fn counts_from_a_foreign_writer_cannot_index_out_of_bounds() {
+        let mut frame = bytemuck::zeroed_box::<KinectFrame>();
+        SimulatedKinect::render(0, &mut frame);
+        frame.skeleton_count = 99;
+        frame.audio.count = 99_999;
+        assert_eq!(
+            frame.tracked_skeletons().len(),
+            bica_shm_types::kinect::MAX_SKELETONS
+        );
+        assert_eq!(frame.audio_channel(0).len(), AUDIO_CAPACITY);
+        assert!(frame.audio_channel(AUDIO_CHANNELS).is_empty());
+    }
+
+    #[test]
     fn audio_spans_tile_the_stream_without_gaps() {
         let mut expected = 0;
         for i in 0..90 {

@@ -190,12 +190,6 @@ fn set_fifo(priority: u8) -> std::io::Result<()> {
     }
 }
 
-/// The calling thread's scheduling policy (for tests and status).
-pub fn current_policy() -> i32 {
-    // SAFETY: no preconditions; pid 0 = the calling thread.
-    unsafe { libc::sched_getscheduler(0) }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -6,8 +6,6 @@
 //! a process built with another schema of the frame is refused with [`IpcError::SchemaMismatch`]
 //! when it opens the service, and every received frame's header is checked again.
 
-use std::time::Duration;
-
 use iceoryx2::node::{NodeState, NodeView};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -305,11 +303,6 @@ impl<T: Frame> FramePublisher<T> {
             .map_err(|e| fail("notify", T::NAME, e))?;
         Ok(self.seq)
     }
-
-    /// `seq` of the last frame sent (0 before the first).
-    pub fn last_seq(&self) -> u64 {
-        self.seq
-    }
 }
 
 /// A received frame, read in place in shared memory.
@@ -363,6 +356,3 @@ impl<T: Frame> FrameSubscriber<T> {
         self.rejected
     }
 }
-
-/// How long to wait for iceoryx2 to create a service another process is creating.
-pub const CREATION_TIMEOUT: Duration = Duration::from_secs(1);

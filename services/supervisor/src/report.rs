@@ -184,6 +184,7 @@ fn status_json(m: &Managed, now: Instant) -> serde_json::Value {
     json!({
         "name": m.name,
         "state": m.phase.as_str(),
+        "reported_state": h.and_then(|h| h.daemon_state()).map(|s| s.as_str()),
         "pid": m.pid,
         "restarts": m.restarts,
         "uptime_s": m.uptime(now).as_secs_f64(),
