@@ -1,0 +1,13 @@
+//! The computational neural tissue of the thesis (chapter 2): every limbic region is built from
+//! spiking neurons, neural masses and dynamic neural fields, shaped by a few learning rules.
+//!
+//! A pure library: no I/O, no threads of its own, no allocation inside any `step`, and the same
+//! output bit for bit for the same seed. Each element follows the cedar / COSIVINA pattern:
+//! plain serde parameters with defaults and validation, construction (`new`) that refuses bad
+//! parameters with a [`ParamError`], and a `step` that advances time.
+
+pub mod error;
+pub mod izhikevich;
+pub mod noise;
+
+pub use error::ParamError;
