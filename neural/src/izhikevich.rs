@@ -204,6 +204,8 @@ impl Population {
     /// Advances every neuron by `dt_ms` with input current `current[i]`, and writes the indices of
     /// the neurons that fired in this tick into `fired` (cleared first). `fired` keeps its
     /// capacity, so with `Vec::with_capacity(len)` the step never allocates.
+    // Indexing seven parallel arrays by neuron reads clearer than zipping them.
+    #[allow(clippy::needless_range_loop)]
     pub fn step(&mut self, dt_ms: f64, current: &[f64], fired: &mut Vec<u32>) {
         debug_assert_eq!(current.len(), self.len());
         fired.clear();
