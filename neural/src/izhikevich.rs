@@ -212,19 +212,21 @@ impl Population {
         let n = self.len();
         match self.scheme {
             Scheme::Paper => {
+                // Integrate everything first (a loop the compiler vectorises), then reset.
                 let half = 0.5 * dt_ms;
                 for i in 0..n {
-                    let (mut v, mut u, cur) = (self.v[i], self.u[i], current[i]);
+                    let (mut v, u, cur) = (self.v[i], self.u[i], current[i]);
                     v += half * (0.04 * v * v + 5.0 * v + 140.0 - u + cur);
                     v += half * (0.04 * v * v + 5.0 * v + 140.0 - u + cur);
-                    u += dt_ms * self.a[i] * (self.b[i] * v - u);
-                    if v >= V_PEAK {
-                        v = self.c[i];
-                        u += self.d[i];
+                    self.u[i] = u + dt_ms * self.a[i] * (self.b[i] * v - u);
+                    self.v[i] = v;
+                }
+                for i in 0..n {
+                    if self.v[i] >= V_PEAK {
+                        self.v[i] = self.c[i];
+                        self.u[i] += self.d[i];
                         fired.push(i as u32);
                     }
-                    self.v[i] = v;
-                    self.u[i] = u;
                 }
             }
             Scheme::Euler { substeps } => {

@@ -6,8 +6,10 @@
 //! plain serde parameters with defaults and validation, construction (`new`) that refuses bad
 //! parameters with a [`ParamError`], and a `step` that advances time.
 
+pub mod analysis;
 pub mod error;
 pub mod izhikevich;
+pub mod network;
 pub mod noise;
 
 pub use error::ParamError;
