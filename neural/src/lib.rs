@@ -9,6 +9,7 @@
 pub mod analysis;
 pub mod error;
 pub mod izhikevich;
+pub mod jansen_rit;
 pub mod network;
 pub mod noise;
 
