@@ -40,7 +40,17 @@ pub struct JansenRitParams {
 
 impl Default for JansenRitParams {
     fn default() -> Self {
-        Self { a_gain: 3.25, b_gain: 22.0, a_rate: 100.0, b_rate: 50.0, c: 135.0, e0: 2.5, v0: 6.0, r: 0.56, p: 220.0 }
+        Self {
+            a_gain: 3.25,
+            b_gain: 22.0,
+            a_rate: 100.0,
+            b_rate: 50.0,
+            c: 135.0,
+            e0: 2.5,
+            v0: 6.0,
+            r: 0.56,
+            p: 220.0,
+        }
     }
 }
 
@@ -48,7 +58,15 @@ impl JansenRitParams {
     /// Refuses parameters without a meaningful mass.
     pub fn validate(&self) -> Result<(), ParamError> {
         const M: &str = "jansen-rit";
-        for (name, v) in [("a_gain", self.a_gain), ("b_gain", self.b_gain), ("a_rate", self.a_rate), ("b_rate", self.b_rate), ("c", self.c), ("e0", self.e0), ("r", self.r)] {
+        for (name, v) in [
+            ("a_gain", self.a_gain),
+            ("b_gain", self.b_gain),
+            ("a_rate", self.a_rate),
+            ("b_rate", self.b_rate),
+            ("c", self.c),
+            ("e0", self.e0),
+            ("r", self.r),
+        ] {
             check(M, name, v, v > 0.0, "> 0")?;
         }
         check(M, "v0", self.v0, true, "a finite potential")?;
@@ -68,7 +86,10 @@ impl JansenRit {
     /// A mass at rest.
     pub fn new(params: JansenRitParams) -> Result<Self, ParamError> {
         params.validate()?;
-        Ok(Self { params, y: [0.0; 6] })
+        Ok(Self {
+            params,
+            y: [0.0; 6],
+        })
     }
 
     /// The state y0..y5.
@@ -101,7 +122,9 @@ impl JansenRit {
             y[4],
             y[5],
             p.a_gain * aa * self.sigmoid(y[1] - y[2]) - 2.0 * aa * y[3] - aa * aa * y[0],
-            p.a_gain * aa * (p.p + extra + c2 * self.sigmoid(c1 * y[0])) - 2.0 * aa * y[4] - aa * aa * y[1],
+            p.a_gain * aa * (p.p + extra + c2 * self.sigmoid(c1 * y[0]))
+                - 2.0 * aa * y[4]
+                - aa * aa * y[1],
             p.b_gain * bb * c4 * self.sigmoid(c3 * y[0]) - 2.0 * bb * y[5] - bb * bb * y[2],
         ]
     }
@@ -115,7 +138,9 @@ impl JansenRit {
         let k2 = self.derivative(&add(&y, &k1, dt_s / 2.0), extra);
         let k3 = self.derivative(&add(&y, &k2, dt_s / 2.0), extra);
         let k4 = self.derivative(&add(&y, &k3, dt_s), extra);
-        self.y = std::array::from_fn(|i| y[i] + dt_s / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        self.y = std::array::from_fn(|i| {
+            y[i] + dt_s / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        });
         self.output()
     }
 }
@@ -127,7 +152,11 @@ mod tests {
 
     /// 6 s at 1 ms; the first second is the transient and is dropped.
     fn trace(p: f64) -> Vec<f64> {
-        let mut m = JansenRit::new(JansenRitParams { p, ..Default::default() }).unwrap();
+        let mut m = JansenRit::new(JansenRitParams {
+            p,
+            ..Default::default()
+        })
+        .unwrap();
         let out: Vec<f64> = (0..6000).map(|_| m.step(0.001, 0.0)).collect();
         out[1000..].to_vec()
     }
@@ -137,15 +166,23 @@ mod tests {
         let t = trace(220.0);
         let f = peak_frequency(&power_spectrum(&t, 5000), 1000.0, 5000, 2.0);
         assert!((9.0..=12.0).contains(&f), "peak at {f} Hz");
-        let (min, max) = t.iter().fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-        assert!(max - min > 1.0, "amplitude {} mV is not an oscillation", max - min);
+        let (min, max) = t
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        assert!(
+            max - min > 1.0,
+            "amplitude {} mV is not an oscillation",
+            max - min
+        );
     }
 
     #[test]
     fn below_the_hopf_range_it_settles_to_a_fixed_point() {
         let t = trace(50.0);
         let last = &t[t.len() - 1000..];
-        let (min, max) = last.iter().fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        let (min, max) = last
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
         assert!(max - min < 1e-3, "still moving by {} mV", max - min);
     }
 
@@ -159,13 +196,30 @@ mod tests {
                 fine.step(0.0001, 0.0);
             }
         }
-        assert!((coarse.output() - fine.output()).abs() < 0.05, "{} vs {}", coarse.output(), fine.output());
+        assert!(
+            (coarse.output() - fine.output()).abs() < 0.05,
+            "{} vs {}",
+            coarse.output(),
+            fine.output()
+        );
     }
 
     #[test]
     fn bad_parameters_are_refused() {
-        assert!(JansenRit::new(JansenRitParams { a_rate: 0.0, ..Default::default() }).is_err());
-        assert!(JansenRit::new(JansenRitParams { v0: f64::NAN, ..Default::default() }).is_err());
+        assert!(
+            JansenRit::new(JansenRitParams {
+                a_rate: 0.0,
+                ..Default::default()
+            })
+            .is_err()
+        );
+        assert!(
+            JansenRit::new(JansenRitParams {
+                v0: f64::NAN,
+                ..Default::default()
+            })
+            .is_err()
+        );
         let mut m = JansenRit::new(JansenRitParams::default()).unwrap();
         m.set_input(f64::NAN);
         assert!(m.step(0.001, 0.0).is_finite());

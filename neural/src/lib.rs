@@ -8,6 +8,8 @@
 
 pub mod analysis;
 pub mod error;
+pub mod fastmath;
+pub mod field;
 pub mod izhikevich;
 pub mod jansen_rit;
 pub mod network;
