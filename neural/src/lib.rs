@@ -10,9 +10,11 @@ pub mod analysis;
 pub mod error;
 pub mod fastmath;
 pub mod field;
+pub mod hodgkin_huxley;
 pub mod izhikevich;
 pub mod jansen_rit;
 pub mod network;
 pub mod noise;
+pub mod synapse;
 
 pub use error::ParamError;
