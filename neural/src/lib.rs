@@ -13,6 +13,7 @@ pub mod field;
 pub mod hodgkin_huxley;
 pub mod izhikevich;
 pub mod jansen_rit;
+pub mod learning;
 pub mod network;
 pub mod noise;
 pub mod synapse;
