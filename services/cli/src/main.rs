@@ -9,6 +9,8 @@ use clap::{Parser, Subcommand};
 
 use bica_runtime::daemon::{init_logging, load_config};
 
+mod neural_cmd;
+
 #[derive(Debug, Parser)]
 #[command(
     name = "bica",
@@ -41,6 +43,11 @@ enum Command {
     Config {
         #[command(subcommand)]
         command: ConfigCommand,
+    },
+    /// Explore the neural substrate's models: CSV on stdout, optionally a PNG plot.
+    Neural {
+        #[command(subcommand)]
+        command: neural_cmd::NeuralCommand,
     },
     /// Measure the system.
     Bench {
@@ -130,6 +137,10 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 Ok(ExitCode::FAILURE)
             }
         },
+        Command::Neural { command } => {
+            neural_cmd::run(command)?;
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Bench {
             command: BenchCommand::Ticks(args),
         } => {
