@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use bica_neural::field::{FieldParams, Method, NeuralField, add_gaussian};
+use bica_neural::field::{Border, FieldParams, Method, NeuralField, add_gaussian};
 use bica_neural::jansen_rit::{JansenRit, JansenRitParams};
 use bica_neural::network::{IzhikevichNetwork, NetworkParams};
 
@@ -44,6 +44,14 @@ fn fields(c: &mut Criterion) {
         g.bench_function(format!("2d-100x100-{name}"), |b| {
             b.iter(|| f.step(1.0, &input))
         });
+        let (mut f, input) = field_with_bump(FieldParams {
+            method,
+            border: Border::Zero,
+            ..FieldParams::detection().in_2d(101, 101)
+        });
+        g.bench_function(format!("2d-101x101-zero-border-{name}"), |b| {
+            b.iter(|| f.step(1.0, &input))
+        });
     }
     g.finish();
 }
@@ -63,16 +71,22 @@ fn network(c: &mut Criterion) {
 }
 
 fn limbic_tick(c: &mut Criterion) {
-    let (mut a2, in_a2) = field_with_bump(FieldParams::detection().in_2d(101, 101));
-    let (mut b2, in_b2) = field_with_bump(FieldParams::memory().in_2d(101, 101));
-    let (mut a1, in_a1) = field_with_bump(FieldParams {
+    // The limbic planes (arousal x valence, performance x reward) are not periodic: zero borders.
+    // (Zero borders also let the FFT pad 101, a prime, to a fast size.)
+    let zero = |p: FieldParams| FieldParams {
+        border: Border::Zero,
+        ..p
+    };
+    let (mut a2, in_a2) = field_with_bump(zero(FieldParams::detection().in_2d(101, 101)));
+    let (mut b2, in_b2) = field_with_bump(zero(FieldParams::memory().in_2d(101, 101)));
+    let (mut a1, in_a1) = field_with_bump(zero(FieldParams {
         cols: 101,
         ..FieldParams::detection()
-    });
-    let (mut b1, in_b1) = field_with_bump(FieldParams {
+    }));
+    let (mut b1, in_b1) = field_with_bump(zero(FieldParams {
         cols: 101,
         ..FieldParams::memory()
-    });
+    }));
     let mut net = IzhikevichNetwork::new(NetworkParams::default()).expect("paper parameters");
     let mut masses: Vec<JansenRit> = (0..3)
         .map(|_| JansenRit::new(JansenRitParams::default()).expect("defaults"))

@@ -585,7 +585,21 @@ impl NeuralField {
                     .iter()
                     .map(|t| cells * axes * t.taps.len() as f64)
                     .sum();
-                let fft = 2.0 * 5.0 * cells * cells.log2().max(1.0);
+                // Transform sizes with a prime factor above 5 (101 is prime) run several times
+                // slower in rustfft (Rader / Bluestein): measured about 7x at 101 vs 100.
+                let grid = |n: usize| match params.border {
+                    Border::Circular => n,
+                    Border::Zero => {
+                        fft_size(n + components.iter().map(|t| t.radius).max().unwrap_or(0))
+                    }
+                };
+                let awkward = |n: usize| n > 1 && fft_size(grid(n)) != grid(n);
+                let penalty = if awkward(rows) || awkward(cols) {
+                    8.0
+                } else {
+                    1.0
+                };
+                let fft = penalty * 2.0 * 5.0 * cells * cells.log2().max(1.0);
                 if separable <= fft {
                     Method::Separable
                 } else {
