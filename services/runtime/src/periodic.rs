@@ -198,7 +198,7 @@ mod tests {
         Arc<AtomicBool>,
     ) {
         let (tx, rx) = stats_channel();
-        let (etx, erx) = crossbeam_channel::bounded(16);
+        let (etx, erx) = crossbeam_channel::bounded(1024);
         let stop = Arc::new(AtomicBool::new(false));
         let l = PeriodicLoop::new(
             period_ns,
@@ -215,7 +215,7 @@ mod tests {
 
     #[test]
     fn ticks_follow_the_absolute_grid() {
-        let (mut l, rx, _e, stop) = make(2_000_000, OverrunPolicy::Skip);
+        let (mut l, rx, events, stop) = make(2_000_000, OverrunPolicy::Skip);
         let start = now_ns() + 1_000_000;
         let mut planned = Vec::new();
         l.run::<()>(start, |t| {
@@ -227,12 +227,45 @@ mod tests {
         })
         .unwrap();
         assert_eq!(planned.len(), 20);
-        for (i, p) in planned.iter().enumerate() {
-            assert_eq!(*p, start + i as u64 * 2_000_000, "tick {i} is off the grid");
-        }
         let mut totals = TickStats::new();
         rx.drain_into(&mut totals);
         assert_eq!(totals.ticks, 20);
+        // Every tick is on the absolute grid; a gap longer than one period happens only where
+        // the machine delayed a tick past its period, and then exactly the counted periods
+        // are skipped. (On a quiet machine there are none.)
+        assert_grid(&planned, start, 2_000_000, &events);
+    }
+
+    /// Ticks on the grid `start + k period`, never closer than a period (no catch-up burst),
+    /// and each longer gap exactly the periods the loop reported skipping after that tick.
+    fn assert_grid(
+        planned: &[u64],
+        start: u64,
+        period: u64,
+        events: &crossbeam_channel::Receiver<LoopEvent>,
+    ) {
+        let mut skipped = std::collections::HashMap::new();
+        while let Ok(LoopEvent::Overrun {
+            tick, skipped: k, ..
+        }) = events.try_recv()
+        {
+            skipped.insert(tick, k);
+        }
+        assert_eq!(planned[0], start);
+        for (i, w) in planned.windows(2).enumerate() {
+            assert_eq!(
+                (w[1] - start) % period,
+                0,
+                "tick {} is off the grid: {planned:?}",
+                i + 1
+            );
+            let expected = 1 + skipped.get(&(i as u64)).copied().unwrap_or(0);
+            assert_eq!(
+                (w[1] - w[0]) / period,
+                expected,
+                "gap after tick {i}: {planned:?}"
+            );
+        }
     }
 
     #[test]
@@ -253,19 +286,14 @@ mod tests {
             Ok(())
         })
         .unwrap();
-        // tick 3 must land on a boundary after the overrun ended, never in the past
+        // tick 3 lands on a boundary after the overrun ended, never in the past
         assert!(planned[3] >= planned[2] + 4 * period, "{planned:?}");
-        assert_eq!((planned[3] - start) % period, 0, "off the grid");
-        assert_eq!(planned[4] - planned[3], period, "no catch-up burst");
-        match events.try_recv().expect("an overrun event") {
-            LoopEvent::Overrun { tick, skipped, .. } => {
-                assert_eq!(tick, 2);
-                assert!(skipped >= 3, "skipped {skipped}");
-            }
-        }
         let mut totals = TickStats::new();
         rx.drain_into(&mut totals);
         assert!(totals.misses >= 1 && totals.missed_periods >= 3);
+        let gap = (planned[3] - planned[2]) / period;
+        assert!(gap >= 4, "tick 2 overran 3.5 periods: gap {gap}");
+        assert_grid(&planned, start, period, &events);
     }
 
     #[test]
