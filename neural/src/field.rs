@@ -194,25 +194,22 @@ impl FieldParams {
         check(M, "beta", f64::from(self.beta), self.beta > 0.0, "> 0")?;
         check(M, "noise", f64::from(self.noise), self.noise >= 0.0, ">= 0")?;
         let k = &self.kernel;
-        for (name, g) in [("excitation", k.excitation), ("inhibition", k.inhibition)] {
+        for (sigma, amplitude, g) in [
+            (
+                "kernel.excitation.sigma",
+                "kernel.excitation.amplitude",
+                k.excitation,
+            ),
+            (
+                "kernel.inhibition.sigma",
+                "kernel.inhibition.amplitude",
+                k.inhibition,
+            ),
+        ] {
+            check(M, sigma, f64::from(g.sigma), g.sigma > 0.0, "> 0 cells")?;
             check(
                 M,
-                if name == "excitation" {
-                    "kernel.excitation.sigma"
-                } else {
-                    "kernel.inhibition.sigma"
-                },
-                f64::from(g.sigma),
-                g.sigma > 0.0,
-                "> 0 cells",
-            )?;
-            check(
-                M,
-                if name == "excitation" {
-                    "kernel.excitation.amplitude"
-                } else {
-                    "kernel.inhibition.amplitude"
-                },
+                amplitude,
                 f64::from(g.amplitude),
                 g.amplitude >= 0.0,
                 ">= 0",

@@ -151,7 +151,7 @@ pub struct Population {
 }
 
 impl Population {
-    /// `n` identical neurons at rest (v = c... the paper starts at v = -65, u = b v).
+    /// `n` identical neurons, starting as the paper's program does: v = -65 mV, u = b v.
     pub fn uniform(n: usize, params: IzhikevichParams, scheme: Scheme) -> Result<Self, ParamError> {
         Self::heterogeneous(&vec![params; n], scheme)
     }

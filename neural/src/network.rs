@@ -254,14 +254,10 @@ impl IzhikevichNetwork {
                 }
             }
         }
-        let sd = |i: usize| {
-            if i < ne {
-                self.params.thalamic_excitatory
-            } else {
-                self.params.thalamic_inhibitory
-            }
-        };
-        let (sd_e, sd_i) = (sd(0), sd(ne));
+        let (sd_e, sd_i) = (
+            self.params.thalamic_excitatory,
+            self.params.thalamic_inhibitory,
+        );
         for (i, (c, &syn)) in self.current.iter_mut().zip(&self.synaptic).enumerate() {
             let sd = if i < ne { sd_e } else { sd_i };
             *c = sd * noise::normal(&mut self.rng) + f64::from(syn);
