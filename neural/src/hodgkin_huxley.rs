@@ -6,6 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ParamError, check};
+use crate::integrate::rk4;
 
 /// Membrane parameters (per cm²); the defaults are the 1952 ones.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -126,15 +127,7 @@ impl HodgkinHuxley {
 
     /// Advances `dt_ms` (RK4) with injected current `current` (uA/cm²). Returns V.
     pub fn step(&mut self, dt_ms: f64, current: f64) -> f64 {
-        let add = |s: &[f64; 4], k: &[f64; 4], h: f64| std::array::from_fn(|i| s[i] + h * k[i]);
-        let s = self.state;
-        let k1 = self.derivative(&s, current);
-        let k2 = self.derivative(&add(&s, &k1, dt_ms / 2.0), current);
-        let k3 = self.derivative(&add(&s, &k2, dt_ms / 2.0), current);
-        let k4 = self.derivative(&add(&s, &k3, dt_ms), current);
-        self.state = std::array::from_fn(|i| {
-            s[i] + dt_ms / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        });
+        self.state = rk4(self.state, dt_ms, |s| self.derivative(s, current));
         self.state[0]
     }
 }

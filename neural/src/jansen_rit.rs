@@ -13,6 +13,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ParamError, check};
+use crate::integrate::rk4;
 
 /// Parameters; the defaults are Jansen & Rit's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -132,15 +133,7 @@ impl JansenRit {
     /// Advances by `dt_s` seconds with one RK4 step; `extra` is added to p during the step (e.g.
     /// noise or input from other regions). Returns the output.
     pub fn step(&mut self, dt_s: f64, extra: f64) -> f64 {
-        let add = |y: &[f64; 6], k: &[f64; 6], h: f64| std::array::from_fn(|i| y[i] + h * k[i]);
-        let y = self.y;
-        let k1 = self.derivative(&y, extra);
-        let k2 = self.derivative(&add(&y, &k1, dt_s / 2.0), extra);
-        let k3 = self.derivative(&add(&y, &k2, dt_s / 2.0), extra);
-        let k4 = self.derivative(&add(&y, &k3, dt_s), extra);
-        self.y = std::array::from_fn(|i| {
-            y[i] + dt_s / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        });
+        self.y = rk4(self.y, dt_s, |y| self.derivative(y, extra));
         self.output()
     }
 }

@@ -11,6 +11,7 @@ pub mod error;
 pub mod fastmath;
 pub mod field;
 pub mod hodgkin_huxley;
+pub mod integrate;
 pub mod izhikevich;
 pub mod jansen_rit;
 pub mod learning;

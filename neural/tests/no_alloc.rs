@@ -1,8 +1,6 @@
 //! No `step` of the neural substrate allocates, checked with a counting global allocator.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
+use bica_alloc_count::allocations;
 use bica_neural::field::{Border, FieldParams, Method, NeuralField};
 use bica_neural::hodgkin_huxley::{HodgkinHuxley, HodgkinHuxleyParams};
 use bica_neural::izhikevich::{CellType, Population, Scheme};
@@ -10,49 +8,8 @@ use bica_neural::jansen_rit::{JansenRit, JansenRitParams};
 use bica_neural::network::{IzhikevichNetwork, NetworkParams};
 use bica_neural::synapse::{SynapseParams, Synapses, WienerNoise};
 
-struct Counting;
-
-thread_local! {
-    static WATCH: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<u64> = const { Cell::new(0) };
-}
-
-fn note() {
-    if WATCH.with(Cell::get) {
-        COUNT.with(|c| c.set(c.get() + 1));
-    }
-}
-
-// SAFETY: every call is forwarded unchanged to the system allocator; the counters are
-// const-initialised thread-locals without destructors, so touching them never allocates.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: forwarded with the caller's layout.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        note();
-        // SAFETY: forwarded with the caller's pointer and layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        // SAFETY: forwarded with the caller's arguments.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static ALLOC: Counting = Counting;
-
-fn allocations(f: impl FnOnce()) -> u64 {
-    COUNT.with(|c| c.set(0));
-    WATCH.with(|w| w.set(true));
-    f();
-    WATCH.with(|w| w.set(false));
-    COUNT.with(Cell::get)
-}
+static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
 
 #[test]
 fn field_steps_do_not_allocate() {
