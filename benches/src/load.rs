@@ -5,8 +5,6 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use anyhow::Context;
-
 use bica_hw::kinect::SimulatedKinect;
 use bica_rt_config::SystemConfig;
 use bica_runtime::clock::{now_ns, sleep_until_ns};
@@ -38,12 +36,8 @@ pub fn run(config: &SystemConfig, args: &LoadArgs) -> anyhow::Result<()> {
     let mut ipc_cfg = config.ipc.clone();
     ipc_cfg.prefix = args.prefix.clone();
     let ipc = Ipc::new(&ipc_cfg, "bench-load")?;
-    let large = config
-        .stream("bench_large")
-        .context("no [streams.bench_large]")?;
-    let small = config
-        .stream("bench_small")
-        .context("no [streams.bench_small]")?;
+    let large = config.stream("bench_large")?;
+    let small = config.stream("bench_small")?;
     let mut large_pub = ipc.publisher::<KinectFrame>(large)?;
     let mut small_pub = ipc.publisher::<SmallProbe>(small)?;
 

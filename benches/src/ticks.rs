@@ -522,12 +522,8 @@ fn receive_transport(
         let mut outcome = RtOutcome::default();
         bica_rt_config::apply_thread_settings(&rx_cfg, &mut outcome);
         let ipc = Ipc::new(ipc_cfg, "bench-rx")?;
-        let small = config
-            .stream("bench_small")
-            .context("no [streams.bench_small]")?;
-        let large = config
-            .stream("bench_large")
-            .context("no [streams.bench_large]")?;
+        let small = config.stream("bench_small")?;
+        let large = config.stream("bench_large")?;
         Ok((
             ipc.subscriber::<SmallProbe>(small)?,
             ipc.subscriber::<KinectFrame>(large)?,

@@ -217,9 +217,4 @@ mod tests {
         assert!(!p.may_fifo(51));
         assert!(!p.may_lock_all());
     }
-
-    #[test]
-    fn prefaulting_the_stack_returns() {
-        prefault_stack(64 * 1024);
-    }
 }

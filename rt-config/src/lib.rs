@@ -16,5 +16,5 @@ pub use error::{ConfigError, Problem};
 pub use load::{DEFAULT_TOML, load, load_default, load_str};
 pub use model::{
     DaemonConfig, IpcConfig, OverrunPolicy, RestartPolicy, SchedPolicy, StreamConfig,
-    SupervisorConfig, SystemConfig,
+    SupervisorConfig, SystemConfig, UnknownStream,
 };

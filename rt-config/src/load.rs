@@ -105,7 +105,7 @@ mod tests {
     fn the_embedded_default_is_valid() {
         let c = load_default().expect("default must load");
         assert!(c.daemons.contains_key("kinect"));
-        assert!(c.stream("kinect").is_some());
+        assert!(c.stream("kinect").is_ok());
     }
 
     #[test]
@@ -114,12 +114,22 @@ mod tests {
         for (short, name) in bica_shm_types::services::STREAMS {
             assert_eq!(
                 c.stream(short).map(|s| s.service.as_str()),
-                Some(*name),
+                Ok(*name),
                 "streams.{short}"
             );
         }
         let renamed = load_str("x.toml", "[streams.kinect]\nservice = \"lab/kinect\"\n").unwrap();
         assert_eq!(renamed.stream("kinect").unwrap().service, "lab/kinect");
+    }
+
+    #[test]
+    fn an_unknown_stream_is_named_with_the_configured_ones() {
+        let e = load_default()
+            .unwrap()
+            .stream("nope")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("[streams.nope]") && e.contains("kinect"), "{e}");
     }
 
     #[test]

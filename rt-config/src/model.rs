@@ -205,10 +205,12 @@ fn two() -> u32 {
 }
 
 impl SystemConfig {
-    /// The named stream. Every stream a daemon uses is in the embedded default, so this only
-    /// fails if the caller names a stream that does not exist.
-    pub fn stream(&self, name: &str) -> Option<&StreamConfig> {
-        self.streams.get(name)
+    /// The stream with this short name (`[streams.<name>]`).
+    pub fn stream(&self, name: &str) -> Result<&StreamConfig, UnknownStream> {
+        self.streams.get(name).ok_or_else(|| UnknownStream {
+            name: name.to_owned(),
+            known: self.streams.keys().cloned().collect::<Vec<_>>().join(", "),
+        })
     }
 
     /// Enabled daemons in start order: every daemon after the ones it names in `after`, ties
@@ -242,4 +244,14 @@ impl SystemConfig {
         }
         order
     }
+}
+
+/// A stream name the configuration does not have.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("no [streams.{name}] in the configuration (configured: {known})")]
+pub struct UnknownStream {
+    /// The name asked for.
+    pub name: String,
+    /// The configured stream names.
+    pub known: String,
 }

@@ -6,8 +6,6 @@
 
 use std::process::ExitCode;
 
-use anyhow::Context;
-
 use bica_hw::kinect::{KinectSource, SimulatedKinect};
 use bica_runtime::clock::now_ns;
 use bica_runtime::{DaemonSpec, FramePublisher, Task, Tick};
@@ -35,10 +33,7 @@ fn main() -> ExitCode {
             watches: &[],
         },
         |setup| {
-            let stream = setup
-                .config
-                .stream("kinect")
-                .context("no [streams.kinect]")?;
+            let stream = setup.config.stream("kinect")?;
             Ok(Kinect {
                 source: SimulatedKinect::new(),
                 frames: setup.ipc.publisher(stream)?,

@@ -309,7 +309,7 @@ impl<'a> Housekeeping<'a> {
         outcome: &RtOutcome,
     ) -> anyhow::Result<Self> {
         let ipc = Ipc::new(&config.ipc, &format!("{name}.health"))?;
-        let health_stream = config.stream("health").context("no [streams.health]")?;
+        let health_stream = config.stream("health")?;
         let health = ipc.publisher::<HealthFrame>(health_stream)?;
         let mut flags = 0;
         if outcome.fifo {
@@ -355,10 +355,7 @@ impl<'a> Housekeeping<'a> {
         let health_period = Duration::from_millis(self.daemon.health_period_ms);
         let mut listeners = Vec::new();
         for (bit, short) in self.spec.watches.iter().enumerate().take(32) {
-            let stream = self
-                .config
-                .stream(short)
-                .with_context(|| format!("no [streams.{short}]"))?;
+            let stream = self.config.stream(short)?;
             if stream.expected_period_us == 0 {
                 continue;
             }

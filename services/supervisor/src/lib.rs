@@ -96,7 +96,7 @@ pub fn run(config: SystemConfig, options: Options) -> anyhow::Result<bool> {
             &config.supervisor,
         ));
     }
-    let health_stream = config.stream("health").context("no [streams.health]")?;
+    let health_stream = config.stream("health")?;
     let mut health = ipc.subscriber::<HealthFrame>(health_stream)?;
 
     let started = Instant::now();

@@ -52,10 +52,7 @@ fn main() -> ExitCode {
                     other => bail!("unknown fixture argument {other:?}"),
                 }
             }
-            let stream = setup
-                .config
-                .stream("kinect")
-                .context("no [streams.kinect]")?;
+            let stream = setup.config.stream("kinect")?;
             Ok(Fixture {
                 frames: setup.ipc.subscriber(stream)?,
                 seen: 0,
