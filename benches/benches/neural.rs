@@ -31,7 +31,11 @@ fn field_with_bump(params: FieldParams) -> (NeuralField, Vec<f32>) {
 
 fn fields(c: &mut Criterion) {
     let mut g = c.benchmark_group("field");
-    for (name, method) in [("fft", Method::Fft), ("separable", Method::Separable)] {
+    for (name, method) in [
+        ("fft", Method::Fft),
+        ("separable", Method::Separable),
+        ("recursive", Method::Recursive),
+    ] {
         let (mut f, input) = field_with_bump(FieldParams {
             method,
             ..FieldParams::detection()

@@ -13,7 +13,7 @@ static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
 
 #[test]
 fn field_steps_do_not_allocate() {
-    for method in [Method::Separable, Method::Fft] {
+    for method in [Method::Separable, Method::Fft, Method::Recursive] {
         for border in [Border::Circular, Border::Zero] {
             for (rows, cols) in [(1, 100), (30, 40)] {
                 let mut p = FieldParams {

@@ -6,20 +6,23 @@
 //! projections (eq 2.23, [`add_gaussian`]) and optional seeded noise. A 1-D field is a field of
 //! one row, so both share one implementation.
 //!
-//! The lateral convolution has two exact methods: separable 1-D passes per Gaussian (cost grows
-//! with the kernel width) and FFT (cost independent of it). [`Method::Auto`] picks by an operation
-//! count at construction; the tests show both give the same field.
+//! The lateral convolution has three methods: separable 1-D passes per Gaussian (exact; cost grows
+//! with the kernel width), FFT (exact; cost independent of the width) and recursive filters
+//! (each Gaussian to within 4e-4 of its peak; the cheapest in 2-D by far). [`Method::Auto`]
+//! picks at construction; the tests show all three give the same field.
 
-use std::sync::Arc;
+mod fft;
+mod recursive;
+mod separable;
 
-use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
-use rustfft::num_complex::Complex;
-use rustfft::{Fft, FftPlanner};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ParamError, check};
 use crate::fastmath::sigmoid;
 use crate::noise::{self, Rng};
+use fft::{FftConv, fft_size};
+use recursive::RecursiveConv;
+use separable::SeparableConv;
 
 /// A Gaussian component of the lateral kernel.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -79,12 +82,15 @@ pub enum Border {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
-    /// Pick the cheaper of the two by operation count.
+    /// Recursive filters for 2-D fields, else the cheaper exact method by operation count.
     Auto,
-    /// Separable 1-D passes per Gaussian.
+    /// Separable 1-D passes per Gaussian (exact).
     Separable,
-    /// FFT of the whole field.
+    /// FFT of the whole field (exact).
     Fft,
+    /// Recursive (IIR) Gaussian filters: cost independent of the width, each Gaussian within
+    /// 4e-4 of its peak.
+    Recursive,
 }
 
 /// A field's parameters.
@@ -258,298 +264,11 @@ fn taps(g: Gaussian, sign: f32, k: &KernelParams) -> Option<Taps> {
     })
 }
 
-/// The FFT machinery of one field shape.
-struct FftConv {
-    grid_rows: usize,
-    grid_cols: usize,
-    spec_cols: usize,
-    /// Columns of the kernel spectrum that are not negligible (a prefix: Gaussians are smooth).
-    active_cols: usize,
-    r2c: Arc<dyn RealToComplex<f32>>,
-    c2r: Arc<dyn ComplexToReal<f32>>,
-    col_fwd: Option<Arc<dyn Fft<f32>>>,
-    col_inv: Option<Arc<dyn Fft<f32>>>,
-    /// Kernel spectrum, column-major: `kernel[c * grid_rows + r]`, already divided by the
-    /// inverse transforms' scale.
-    kernel: Vec<Complex<f32>>,
-    row_in: Vec<f32>,
-    spectrum: Vec<Complex<f32>>,
-    columns: Vec<Complex<f32>>,
-    scratch_r: Vec<Complex<f32>>,
-    scratch_c: Vec<Complex<f32>>,
-}
-
-impl std::fmt::Debug for FftConv {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "FftConv({}x{}, {} active columns)",
-            self.grid_rows, self.grid_cols, self.active_cols
-        )
-    }
-}
-
-/// A size at or above `n` with only the prime factors 2, 3 and 5 (fast FFT sizes).
-fn fft_size(n: usize) -> usize {
-    (n..)
-        .find(|&m| {
-            let mut m = m;
-            for p in [2, 3, 5] {
-                while m % p == 0 {
-                    m /= p;
-                }
-            }
-            m == 1
-        })
-        .unwrap_or(n)
-}
-
-impl FftConv {
-    fn new(rows: usize, cols: usize, border: Border, components: &[Taps]) -> Self {
-        let rmax = components.iter().map(|t| t.radius).max().unwrap_or(0);
-        let (grid_rows, grid_cols) = match border {
-            Border::Circular => (rows, cols),
-            // linear convolution: room for the kernel's reach beyond each edge
-            Border::Zero => (
-                if rows > 1 { fft_size(rows + rmax) } else { 1 },
-                fft_size(cols + rmax),
-            ),
-        };
-        // The kernel on the grid, centred at (0, 0), wrapped.
-        let mut grid = vec![0.0f32; grid_rows * grid_cols];
-        for t in components {
-            let r = t.radius as isize;
-            for (dy, wy) in t.taps.iter().enumerate() {
-                if rows == 1 && dy as isize != r {
-                    continue;
-                }
-                let wy = if rows == 1 { 1.0 } else { *wy };
-                for (dx, wx) in t.taps.iter().enumerate() {
-                    let y = (dy as isize - r).rem_euclid(grid_rows as isize) as usize;
-                    let x = (dx as isize - r).rem_euclid(grid_cols as isize) as usize;
-                    grid[y * grid_cols + x] += t.weight * wy * wx;
-                }
-            }
-        }
-        let mut planner = RealFftPlanner::<f32>::new();
-        let r2c = planner.plan_fft_forward(grid_cols);
-        let c2r = planner.plan_fft_inverse(grid_cols);
-        let spec_cols = grid_cols / 2 + 1;
-        let mut cplanner = FftPlanner::<f32>::new();
-        let (col_fwd, col_inv) = if grid_rows > 1 {
-            (
-                Some(cplanner.plan_fft_forward(grid_rows)),
-                Some(cplanner.plan_fft_inverse(grid_rows)),
-            )
-        } else {
-            (None, None)
-        };
-        let mut scratch_r = r2c.make_scratch_vec();
-        scratch_r.resize(
-            scratch_r.len().max(c2r.get_scratch_len()),
-            Complex::new(0.0, 0.0),
-        );
-        let scratch_len = col_fwd.as_ref().map_or(0, |f| {
-            f.get_inplace_scratch_len()
-                .max(col_inv.as_ref().unwrap().get_inplace_scratch_len())
-        });
-        let mut me = Self {
-            grid_rows,
-            grid_cols,
-            spec_cols,
-            active_cols: spec_cols,
-            r2c,
-            c2r,
-            col_fwd,
-            col_inv,
-            kernel: vec![Complex::new(0.0, 0.0); spec_cols * grid_rows],
-            row_in: vec![0.0; grid_cols],
-            spectrum: vec![Complex::new(0.0, 0.0); grid_rows * spec_cols],
-            columns: vec![Complex::new(0.0, 0.0); spec_cols * grid_rows],
-            scratch_r,
-            scratch_c: vec![Complex::new(0.0, 0.0); scratch_len],
-        };
-        // Kernel spectrum: rows, then columns; stored column-major.
-        for y in 0..grid_rows {
-            me.row_in
-                .copy_from_slice(&grid[y * grid_cols..(y + 1) * grid_cols]);
-            let out = &mut me.spectrum[y * spec_cols..(y + 1) * spec_cols];
-            me.r2c
-                .process_with_scratch(&mut me.row_in, out, &mut me.scratch_r)
-                .expect("sizes match the plan");
-        }
-        for c in 0..spec_cols {
-            for y in 0..grid_rows {
-                me.kernel[c * grid_rows + y] = me.spectrum[y * spec_cols + c];
-            }
-            if let Some(f) = &me.col_fwd {
-                f.process_with_scratch(
-                    &mut me.kernel[c * grid_rows..(c + 1) * grid_rows],
-                    &mut me.scratch_c,
-                );
-            }
-        }
-        let scale = 1.0 / (grid_rows * grid_cols) as f32;
-        me.kernel.iter_mut().for_each(|k| *k *= scale);
-        // Columns whose whole spectrum is negligible contribute nothing: skip their transforms.
-        let peak = me.kernel.iter().map(|k| k.norm()).fold(0.0f32, f32::max);
-        let column_peak = |c: usize| {
-            me.kernel[c * grid_rows..(c + 1) * grid_rows]
-                .iter()
-                .map(|k| k.norm())
-                .fold(0.0f32, f32::max)
-        };
-        me.active_cols = (0..spec_cols)
-            .rev()
-            .find(|&c| column_peak(c) > peak * 1e-8)
-            .map_or(1, |c| c + 1);
-        me
-    }
-
-    /// out = kernel * input for a `rows` x `cols` input (row-major), zero-padded or wrapped.
-    fn convolve(&mut self, rows: usize, cols: usize, input: &[f32], out: &mut [f32]) {
-        let (gr, gc, sc, ac) = (
-            self.grid_rows,
-            self.grid_cols,
-            self.spec_cols,
-            self.active_cols,
-        );
-        for y in 0..rows {
-            self.row_in[..cols].copy_from_slice(&input[y * cols..(y + 1) * cols]);
-            self.row_in[cols..].fill(0.0);
-            let spec = &mut self.spectrum[y * sc..(y + 1) * sc];
-            self.r2c
-                .process_with_scratch(&mut self.row_in, spec, &mut self.scratch_r)
-                .expect("sizes match the plan");
-        }
-        if let (Some(fwd), Some(inv)) = (&self.col_fwd, &self.col_inv) {
-            for c in 0..ac {
-                let col = &mut self.columns[c * gr..(c + 1) * gr];
-                for (y, v) in col[..rows].iter_mut().enumerate() {
-                    *v = self.spectrum[y * sc + c];
-                }
-                col[rows..].fill(Complex::new(0.0, 0.0));
-                fwd.process_with_scratch(col, &mut self.scratch_c);
-                for (v, k) in col.iter_mut().zip(&self.kernel[c * gr..(c + 1) * gr]) {
-                    *v *= k;
-                }
-                inv.process_with_scratch(col, &mut self.scratch_c);
-                for (y, v) in col[..rows].iter().enumerate() {
-                    self.spectrum[y * sc + c] = *v;
-                }
-            }
-        } else {
-            for (v, k) in self.spectrum[..ac].iter_mut().zip(&self.kernel[..ac]) {
-                *v *= k;
-            }
-        }
-        for y in 0..rows {
-            let spec = &mut self.spectrum[y * sc..(y + 1) * sc];
-            spec[ac..].fill(Complex::new(0.0, 0.0));
-            // a real signal's DC and Nyquist bins are real; rounding may leave a trace
-            spec[0].im = 0.0;
-            if gc % 2 == 0 {
-                spec[sc - 1].im = 0.0;
-            }
-            self.c2r
-                .process_with_scratch(spec, &mut self.row_in, &mut self.scratch_r)
-                .expect("sizes match the plan");
-            out[y * cols..(y + 1) * cols].copy_from_slice(&self.row_in[..cols]);
-        }
-    }
-}
-
-/// Separable convolution buffers.
-#[derive(Debug, Clone)]
-struct SeparableConv {
-    components: Vec<Taps>,
-    padded: Vec<f32>,
-    pass: Vec<f32>,
-    acc: Vec<f32>,
-}
-
-impl SeparableConv {
-    fn new(rows: usize, cols: usize, components: Vec<Taps>) -> Self {
-        let rmax = components.iter().map(|t| t.radius).max().unwrap_or(0);
-        Self {
-            components,
-            padded: vec![0.0; rows.max(cols) + 2 * rmax],
-            pass: vec![0.0; rows * cols],
-            acc: vec![0.0; cols],
-        }
-    }
-
-    /// Fills `padded[..n + 2r]` with `src(i)` for i in -r..n+r, wrapped or zero.
-    fn pad(padded: &mut [f32], n: usize, r: usize, border: Border, src: impl Fn(usize) -> f32) {
-        for (j, p) in padded[..n + 2 * r].iter_mut().enumerate() {
-            let i = j as isize - r as isize;
-            *p = match border {
-                Border::Circular => src(i.rem_euclid(n as isize) as usize),
-                Border::Zero if i >= 0 && (i as usize) < n => src(i as usize),
-                Border::Zero => 0.0,
-            };
-        }
-    }
-
-    fn convolve(
-        &mut self,
-        rows: usize,
-        cols: usize,
-        border: Border,
-        input: &[f32],
-        out: &mut [f32],
-    ) {
-        out.fill(0.0);
-        for t in &self.components {
-            let (r, k) = (t.radius, t.taps.as_slice());
-            // rows: pass[y][x] = sum_k k[i] in[y][x + i - r]
-            for y in 0..rows {
-                let row = &input[y * cols..(y + 1) * cols];
-                Self::pad(&mut self.padded, cols, r, border, |x| row[x]);
-                let dst = &mut self.pass[y * cols..(y + 1) * cols];
-                dst.fill(0.0);
-                for (i, &w) in k.iter().enumerate() {
-                    for (d, &s) in dst.iter_mut().zip(&self.padded[i..i + cols]) {
-                        *d += w * s;
-                    }
-                }
-            }
-            if rows == 1 {
-                for (o, &p) in out.iter_mut().zip(&self.pass) {
-                    *o += t.weight * p;
-                }
-                continue;
-            }
-            // columns: out[y][x] += weight * sum_k k[i] pass[y + i - r][x], a whole row at a time
-            for y in 0..rows {
-                self.acc.fill(0.0);
-                for (i, &w) in k.iter().enumerate() {
-                    let src = y as isize + i as isize - r as isize;
-                    let src = match border {
-                        Border::Circular => src.rem_euclid(rows as isize) as usize,
-                        Border::Zero if src >= 0 && (src as usize) < rows => src as usize,
-                        Border::Zero => continue,
-                    };
-                    for (a, &p) in self
-                        .acc
-                        .iter_mut()
-                        .zip(&self.pass[src * cols..(src + 1) * cols])
-                    {
-                        *a += w * p;
-                    }
-                }
-                for (o, &a) in out[y * cols..(y + 1) * cols].iter_mut().zip(&self.acc) {
-                    *o += t.weight * a;
-                }
-            }
-        }
-    }
-}
-
 #[derive(Debug)]
 enum Conv {
     Separable(SeparableConv),
     Fft(Box<FftConv>),
+    Recursive(Box<RecursiveConv>),
 }
 
 /// A dynamic neural field.
@@ -597,7 +316,12 @@ impl NeuralField {
                     1.0
                 };
                 let fft = penalty * 2.0 * 5.0 * cells * cells.log2().max(1.0);
-                if separable <= fft {
+                // Two passes per axis and Gaussian of 8 multiply-adds each, plus the
+                // transposes; in 1-D its single line is latency-bound: not a candidate there.
+                let recursive = cells * (components.len() as f64 * axes * 20.0 + 6.0);
+                if rows > 1 && cols > 1 && recursive < separable.min(fft) {
+                    Method::Recursive
+                } else if separable <= fft {
                     Method::Separable
                 } else {
                     Method::Fft
@@ -612,6 +336,20 @@ impl NeuralField {
                 params.border,
                 &components,
             ))),
+            Method::Recursive => {
+                let gaussians: Vec<(f32, Gaussian)> = [(1.0, k.excitation), (-1.0, k.inhibition)]
+                    .into_iter()
+                    .filter(|(_, g)| g.amplitude != 0.0)
+                    .map(|(sign, g)| (sign * g.amplitude, g))
+                    .collect();
+                Conv::Recursive(Box::new(RecursiveConv::new(
+                    rows,
+                    cols,
+                    params.border,
+                    k.normalized,
+                    &gaussians,
+                )))
+            }
             _ => Conv::Separable(SeparableConv::new(rows, cols, components)),
         };
         let n = rows * cols;
@@ -635,6 +373,7 @@ impl NeuralField {
         match self.conv {
             Conv::Separable(_) => Method::Separable,
             Conv::Fft(_) => Method::Fft,
+            Conv::Recursive(_) => Method::Recursive,
         }
     }
 
@@ -674,6 +413,7 @@ impl NeuralField {
                 c.convolve(p.rows, p.cols, p.border, &self.output, &mut self.lateral)
             }
             Conv::Fft(c) => c.convolve(p.rows, p.cols, &self.output, &mut self.lateral),
+            Conv::Recursive(c) => c.convolve(&self.output, &mut self.lateral),
         }
         let global = if p.kernel.global != 0.0 {
             p.kernel.global * self.output.iter().sum::<f32>()
@@ -842,72 +582,73 @@ mod tests {
         );
     }
 
+    /// Largest difference between two slices.
+    fn worst(a: &[f32], b: &[f32]) -> f32 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f32::max)
+    }
+
     #[test]
-    fn separable_and_fft_convolutions_give_the_same_field() {
+    fn the_three_convolutions_give_the_same_field() {
         let mut rng = noise::rng(3);
         for border in [Border::Circular, Border::Zero] {
-            for (rows, cols) in [(1, 100), (1, 37), (40, 50), (101, 101)] {
+            for (rows, cols) in [(1, 100), (1, 37), (40, 50), (101, 101), (3, 64)] {
                 let base = FieldParams {
                     border,
-                    ..FieldParams::detection().in_2d(rows, cols)
+                    ..FieldParams::memory().in_2d(rows, cols)
                 };
                 let input: Vec<f32> = (0..rows * cols)
                     .map(|_| 10.0 * noise::uniform(&mut rng) as f32)
                     .collect();
-                let mut a = NeuralField::new(FieldParams {
-                    method: Method::Separable,
-                    ..base
-                })
-                .unwrap();
-                let mut b = NeuralField::new(FieldParams {
-                    method: Method::Fft,
-                    ..base
-                })
-                .unwrap();
-                for _ in 0..20 {
-                    a.step(1.0, &input);
-                    b.step(1.0, &input);
-                }
-                let worst = a
-                    .activation()
-                    .iter()
-                    .zip(b.activation())
-                    .map(|(x, y)| (x - y).abs())
-                    .fold(0.0, f32::max);
-                assert!(
-                    worst < 1e-4,
-                    "{border:?} {rows}x{cols}: fields differ by {worst}"
+                let field = |method| {
+                    let mut f = NeuralField::new(FieldParams { method, ..base }).unwrap();
+                    for _ in 0..20 {
+                        f.step(1.0, &input);
+                    }
+                    f
+                };
+                let exact = field(Method::Separable);
+                // The FFT is exact: rounding only.
+                let fft = field(Method::Fft);
+                let (du, dl) = (
+                    worst(exact.activation(), fft.activation()),
+                    worst(exact.lateral(), fft.lateral()),
                 );
-                let lat = a
-                    .lateral()
-                    .iter()
-                    .zip(b.lateral())
-                    .map(|(x, y)| (x - y).abs())
-                    .fold(0.0, f32::max);
                 assert!(
-                    lat < 1e-4,
-                    "{border:?} {rows}x{cols}: lateral inputs differ by {lat}"
+                    du < 1e-4 && dl < 1e-4,
+                    "{border:?} {rows}x{cols}: FFT differs by {du} (u), {dl} (lateral)"
+                );
+                // Recursive: each Gaussian within 4e-4 of its peak; measured, the lateral input
+                // stays within 1e-4 of the kernel's total strength (30 + 27.5 here).
+                let rec = field(Method::Recursive);
+                let bound = 1e-4 * (30.0 + 27.5);
+                let (du, dl) = (
+                    worst(exact.activation(), rec.activation()),
+                    worst(exact.lateral(), rec.lateral()),
+                );
+                assert!(
+                    du < bound && dl < bound,
+                    "{border:?} {rows}x{cols}: recursive differs by {du} (u), {dl} (lateral)"
                 );
             }
         }
     }
 
     #[test]
-    fn auto_picks_fft_for_wide_kernels_and_separable_for_narrow_ones() {
+    fn auto_picks_recursive_in_2d_and_an_exact_method_in_1d() {
+        let method = |p| NeuralField::new(p).unwrap().method();
         assert_eq!(
-            NeuralField::new(FieldParams::detection().in_2d(100, 100))
-                .unwrap()
-                .method(),
-            Method::Fft
+            method(FieldParams::detection().in_2d(100, 100)),
+            Method::Recursive
         );
+        assert_eq!(method(FieldParams::detection()), Method::Fft);
         let mut narrow = FieldParams::detection().in_2d(100, 100);
         narrow.kernel.excitation.sigma = 1.0;
         narrow.kernel.inhibition.sigma = 1.5;
         narrow.kernel.cutoff = 3.0;
-        assert_eq!(
-            NeuralField::new(narrow).unwrap().method(),
-            Method::Separable
-        );
+        assert_eq!(method(narrow), Method::Separable);
     }
 
     #[test]
