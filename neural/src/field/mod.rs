@@ -15,6 +15,7 @@ mod fft;
 mod recursive;
 mod separable;
 
+use multiversion::multiversion;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ParamError, check};
@@ -405,9 +406,7 @@ impl NeuralField {
     pub fn step(&mut self, dt: f32, input: &[f32]) {
         let p = self.params;
         let n = self.u.len();
-        for (o, &u) in self.output.iter_mut().zip(&self.u) {
-            *o = sigmoid(p.beta, u);
-        }
+        sigmoid_all(p.beta, &self.u, &mut self.output);
         match &mut self.conv {
             Conv::Separable(c) => {
                 c.convolve(p.rows, p.cols, p.border, &self.output, &mut self.lateral)
@@ -422,21 +421,37 @@ impl NeuralField {
         };
         let rate = dt / p.tau;
         let base = p.h + global;
-        if input.len() == n {
-            for ((u, &l), &s) in self.u.iter_mut().zip(&self.lateral).zip(input) {
-                let s = if s.is_finite() { s } else { 0.0 };
-                *u += rate * (-*u + base + s + l);
-            }
-        } else {
-            for (u, &l) in self.u.iter_mut().zip(&self.lateral) {
-                *u += rate * (-*u + base + l);
-            }
-        }
+        let input = if input.len() == n { input } else { &[] };
+        relax(&mut self.u, &self.lateral, input, rate, base);
         if p.noise > 0.0 {
             let scale = p.noise * dt.sqrt() / p.tau;
             for u in &mut self.u {
                 *u += scale * noise::normal(&mut self.rng) as f32;
             }
+        }
+    }
+}
+
+/// `out = f(u)` for every cell (compiled per SIMD level; the same bits on each).
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
+fn sigmoid_all(beta: f32, u: &[f32], out: &mut [f32]) {
+    for (o, &u) in out.iter_mut().zip(u) {
+        *o = sigmoid(beta, u);
+    }
+}
+
+/// One Euler step `u += rate (-u + base + s + l)`; `input` empty for none, non-finite values
+/// count as 0.
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
+fn relax(u: &mut [f32], lateral: &[f32], input: &[f32], rate: f32, base: f32) {
+    if input.is_empty() {
+        for (u, &l) in u.iter_mut().zip(lateral) {
+            *u += rate * (-*u + base + l);
+        }
+    } else {
+        for ((u, &l), &s) in u.iter_mut().zip(lateral).zip(input) {
+            let s = if s.is_finite() { s } else { 0.0 };
+            *u += rate * (-*u + base + s + l);
         }
     }
 }

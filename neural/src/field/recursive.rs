@@ -55,11 +55,12 @@ fn fold(h: &[f64], first: usize, len: usize) -> Vec<f32> {
 /// sigma 50), the sections keep it (1e-5).
 #[derive(Debug, Clone)]
 struct Section {
-    /// Causal: y[n] = b0 x[n] + b1 x[n-1] - e1 y[n-1] - e2 y[n-2].
+    /// Causal: y[n] = b0 x[n] + b1 x[n-1] + m1 y[n-1] + m2 y[n-2].
     b: [f32; 2],
-    /// Anticausal: y[n] = g1 x[n+1] + g2 x[n+2] - e1 y[n+1] - e2 y[n+2].
+    /// Anticausal: y[n] = g1 x[n+1] + g2 x[n+2] + m1 y[n+1] + m2 y[n+2].
     g: [f32; 2],
-    e: [f32; 2],
+    /// The feedback, m = -e for the denominator 1 + e1 z^-1 + e2 z^-2.
+    m: [f32; 2],
     /// Circular border: the causal and anticausal responses folded onto the ring, to start
     /// the recursions in the periodic steady state.
     periodic: Option<(Vec<f32>, Vec<f32>)>,
@@ -103,7 +104,7 @@ impl LineFilter {
             Section {
                 b: [h[0] as f32, (h[1] + e1 * h[0]) as f32],
                 g: [h[1] as f32, (h[2] + e1 * h[1]) as f32],
-                e: [e1 as f32, e2 as f32],
+                m: [-e1 as f32, -e2 as f32],
                 periodic: (border == Border::Circular)
                     .then(|| (fold(&h, 0, len), fold(&h, 1, len))),
             }
@@ -120,28 +121,33 @@ impl LineFilter {
 pub(super) struct PassBuffers {
     /// The causal output (both sections summed).
     causal: Vec<f32>,
-    /// Each section's last two outputs, two rows each: y[n-2] in row n % 2.
+    /// The recursions' initial states, causal then anticausal: per section two rows.
     state: Vec<f32>,
-    /// One row of the anticausal output.
-    anticausal: Vec<f32>,
-    /// The input's row before the start and two rows after the end.
-    edges: Vec<f32>,
 }
 
 impl PassBuffers {
     pub(super) fn new(len: usize, lanes: usize) -> Self {
         Self {
             causal: vec![0.0; len * lanes],
-            state: vec![0.0; 4 * lanes],
-            anticausal: vec![0.0; lanes],
-            edges: vec![0.0; 3 * lanes],
+            state: vec![0.0; 8 * lanes],
         }
     }
 }
 
 /// `dst (+)= weight * (g * src)` along `f.len`-cell lines in `lanes` lanes (`(n, l)` at
-/// `n * lanes + l`); `accumulate` adds to `dst` instead of overwriting it.
-#[multiversion(targets("x86_64+avx512f+avx512vl", "x86_64+avx2", "aarch64+neon"))]
+/// `n * lanes + l`; `lanes` is 1 or a multiple of 8); `accumulate` adds to `dst` instead of
+/// overwriting it.
+///
+/// The lanes go through in blocks of 8 (one AVX register) with the recursions' states in
+/// registers; the code is a macro so that every multiply-add sits in this function, compiled
+/// per target (a fused multiply-add only where the CPU has one: elsewhere `mul_add` would be a
+/// slow library call).
+#[multiversion(targets(
+    "x86_64+avx512f+avx512vl+fma",
+    "x86_64+avx2+fma",
+    "x86_64+avx",
+    "aarch64+neon"
+))]
 pub(super) fn filter_lines(
     f: &LineFilter,
     src: &[f32],
@@ -151,105 +157,95 @@ pub(super) fn filter_lines(
     weight: f32,
     accumulate: bool,
 ) {
+    const FMA: bool = multiversion::target::target_cfg_f!(target_feature = "fma");
+    macro_rules! mad {
+        ($a:expr, $x:expr, $acc:expr) => {
+            if FMA {
+                ($a).mul_add($x, $acc)
+            } else {
+                $a * $x + $acc
+            }
+        };
+    }
     let len = f.len;
     let cells = len * lanes;
     let (src, dst) = (&src[..cells], &mut dst[..cells]);
-    let causal = &mut bufs.causal[..cells];
-    let state = &mut bufs.state[..4 * lanes];
-    let anticausal = &mut bufs.anticausal[..lanes];
-    let edges = &mut bufs.edges[..3 * lanes];
-    let line = |k: usize| k * lanes..(k + 1) * lanes;
-    let wrap = |k: isize| k.rem_euclid(len as isize) as usize;
+    let (causal, state) = (&mut bufs.causal[..cells], &mut bufs.state[..8 * lanes]);
+    let (causal_start, anticausal_start) = state.split_at_mut(4 * lanes);
+    start(f, src, lanes, causal_start, false);
+    start(f, src, lanes, anticausal_start, true);
     let [s0, s1] = &f.sections;
-
-    // x[-1], x[len], x[len + 1]: zero, or wrapped around
     let circular = s0.periodic.is_some();
-    for (j, k) in [-1, len as isize, len as isize + 1].into_iter().enumerate() {
-        if circular {
-            edges[line(j)].copy_from_slice(&src[line(wrap(k))]);
-        } else {
-            edges[line(j)].fill(0.0);
-        }
-    }
-    let x_at = |k: isize| -> &[f32] {
-        match k {
-            -1 => &edges[line(0)],
-            k if (k as usize) < len => &src[line(k as usize)],
-            k => &edges[line(1 + k as usize - len)],
-        }
-    };
-    let ([b00, b01], [e01, e02]) = (s0.b, s0.e);
-    let ([b10, b11], [e11, e12]) = (s1.b, s1.e);
-    start(f, src, lanes, state, false);
-    for n in 0..len {
-        let (x0, x1) = (&x_at(n as isize)[..lanes], &x_at(n as isize - 1)[..lanes]);
-        let [(p1, p2), (q1, q2)] = rows(state, lanes, n);
-        let (p1, p2, q1, q2) = (
-            &p1[..lanes],
-            &mut p2[..lanes],
-            &q1[..lanes],
-            &mut q2[..lanes],
-        );
-        let out = &mut causal[line(n)][..lanes];
-        for l in 0..lanes {
-            let p = (b00 * x0[l] + b01 * x1[l]) - (e01 * p1[l] + e02 * p2[l]);
-            let q = (b10 * x0[l] + b11 * x1[l]) - (e11 * q1[l] + e12 * q2[l]);
-            p2[l] = p;
-            q2[l] = q;
-            out[l] = p + q;
-        }
-    }
-    let ([g00, g01], [g10, g11]) = (s0.g, s1.g);
-    start(f, src, lanes, state, true);
-    for (t, n) in (0..len).rev().enumerate() {
-        let i = n as isize;
-        let (x1, x2) = (&x_at(i + 1)[..lanes], &x_at(i + 2)[..lanes]);
-        let [(p1, p2), (q1, q2)] = rows(state, lanes, t);
-        let (p1, p2, q1, q2) = (
-            &p1[..lanes],
-            &mut p2[..lanes],
-            &q1[..lanes],
-            &mut q2[..lanes],
-        );
-        let row = &mut anticausal[..lanes];
-        for l in 0..lanes {
-            let p = (g00 * x1[l] + g01 * x2[l]) - (e01 * p1[l] + e02 * p2[l]);
-            let q = (g10 * x1[l] + g11 * x2[l]) - (e11 * q1[l] + e12 * q2[l]);
-            p2[l] = p;
-            q2[l] = q;
-            row[l] = p + q;
-        }
-        let (yc, dst) = (&causal[line(n)][..lanes], &mut dst[line(n)][..lanes]);
-        if accumulate {
-            for l in 0..lanes {
-                dst[l] += weight * (yc[l] + row[l]);
-            }
-        } else {
-            for l in 0..lanes {
-                dst[l] = weight * (yc[l] + row[l]);
-            }
-        }
-    }
-}
+    let ([b00, b01], [g00, g01], [m01, m02]) = (s0.b, s0.g, s0.m);
+    let ([b10, b11], [g10, g11], [m11, m12]) = (s1.b, s1.g, s1.m);
 
-/// The state rows of step t: (y[t-1], y[t-2]) of each section; y[t] overwrites y[t-2].
-#[inline(always)]
-fn rows(state: &mut [f32], lanes: usize, t: usize) -> [(&[f32], &mut [f32]); 2] {
-    fn split(s: &mut [f32], lanes: usize, t: usize) -> (&[f32], &mut [f32]) {
-        let (r0, r1) = s.split_at_mut(lanes);
-        if t.is_multiple_of(2) {
-            (r1, r0)
-        } else {
-            (r0, r1)
+    macro_rules! block {
+        ($w:expr, $o:expr) => {{
+            const W: usize = $w;
+            let o = $o;
+            let at = |v: &[f32], k: usize| -> [f32; W] {
+                v[k * lanes + o..][..W].try_into().expect("W lanes")
+            };
+            let x_edge = |k: usize| {
+                if circular { at(src, k % len) } else { [0.0; W] }
+            };
+            // states y[n-1], y[n-2] of sections 0 (p) and 1 (q): rows 2i+1 and 2i
+            let (mut p1, mut p2) = (at(causal_start, 1), at(causal_start, 0));
+            let (mut q1, mut q2) = (at(causal_start, 3), at(causal_start, 2));
+            let mut x1 = x_edge(len - 1);
+            for n in 0..len {
+                let x0 = at(src, n);
+                let (mut p, mut q, mut sum) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
+                for l in 0..W {
+                    // the term that waits on the previous step goes last
+                    p[l] = mad!(m01, p1[l], mad!(m02, p2[l], mad!(b01, x1[l], b00 * x0[l])));
+                    q[l] = mad!(m11, q1[l], mad!(m12, q2[l], mad!(b11, x1[l], b10 * x0[l])));
+                    sum[l] = p[l] + q[l];
+                }
+                (p2, p1, q2, q1, x1) = (p1, p, q1, q, x0);
+                causal[n * lanes + o..][..W].copy_from_slice(&sum);
+            }
+            let (mut p1, mut p2) = (at(anticausal_start, 1), at(anticausal_start, 0));
+            let (mut q1, mut q2) = (at(anticausal_start, 3), at(anticausal_start, 2));
+            let (mut x1, mut x2) = (x_edge(len), x_edge(len + 1));
+            for n in (0..len).rev() {
+                let yc = at(causal, n);
+                let (mut p, mut q, mut v) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
+                for l in 0..W {
+                    p[l] = mad!(m01, p1[l], mad!(m02, p2[l], mad!(g01, x2[l], g00 * x1[l])));
+                    q[l] = mad!(m11, q1[l], mad!(m12, q2[l], mad!(g11, x2[l], g10 * x1[l])));
+                    v[l] = yc[l] + (p[l] + q[l]);
+                }
+                (p2, p1, q2, q1, x2, x1) = (p1, p, q1, q, x1, at(src, n));
+                let out: &mut [f32; W] = (&mut dst[n * lanes + o..][..W])
+                    .try_into()
+                    .expect("W lanes");
+                if accumulate {
+                    for l in 0..W {
+                        out[l] = mad!(weight, v[l], out[l]);
+                    }
+                } else {
+                    for l in 0..W {
+                        out[l] = weight * v[l];
+                    }
+                }
+            }
+        }};
+    }
+    if lanes.is_multiple_of(8) {
+        for o in (0..lanes).step_by(8) {
+            block!(8, o);
+        }
+    } else {
+        for o in 0..lanes {
+            block!(1, o);
         }
     }
-    let (first, second) = state.split_at_mut(2 * lanes);
-    [split(first, lanes, t), split(second, lanes, t)]
 }
 
 /// The initial states: rest, or the periodic steady state y[-1], y[-2] (causal) and y[len],
 /// y[len + 1] (anticausal), from the folded responses against the wrapped input.
-#[multiversion(targets("x86_64+avx512f+avx512vl", "x86_64+avx2", "aarch64+neon"))]
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
 fn start(f: &LineFilter, src: &[f32], lanes: usize, state: &mut [f32], anticausal: bool) {
     let len = f.len;
     let line = |k: usize| k * lanes..(k + 1) * lanes;
@@ -282,20 +278,94 @@ fn start(f: &LineFilter, src: &[f32], lanes: usize, state: &mut [f32], anticausa
     }
 }
 
-/// `dst[c * rows + r] = src[r * cols + c]`, in tiles that stay in cache.
-#[multiversion(targets("x86_64+avx512f+avx512vl", "x86_64+avx2", "aarch64+neon"))]
-pub(super) fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
-    const TILE: usize = 16;
-    let (src, dst) = (&src[..rows * cols], &mut dst[..rows * cols]);
-    for r0 in (0..rows).step_by(TILE) {
-        for c0 in (0..cols).step_by(TILE) {
-            for r in r0..(r0 + TILE).min(rows) {
-                for c in c0..(c0 + TILE).min(cols) {
-                    dst[c * rows + r] = src[r * cols + c];
+/// `dst[c * dst_stride + r] = src[r * src_stride + c]` for a `rows` x `cols` block, in 8 x 8
+/// tiles read a row at a time and written a column at a time, so both stay in L1.
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
+pub(super) fn transpose(
+    src: &[f32],
+    src_stride: usize,
+    rows: usize,
+    cols: usize,
+    dst: &mut [f32],
+    dst_stride: usize,
+) {
+    const T: usize = 8;
+    for r0 in (0..rows).step_by(T) {
+        let r1 = (r0 + T).min(rows);
+        for c0 in (0..cols).step_by(T) {
+            let c1 = (c0 + T).min(cols);
+            if r1 - r0 == T && c1 - c0 == T {
+                let rows: [[f32; T]; T] = std::array::from_fn(|i| {
+                    src[(r0 + i) * src_stride + c0..][..T]
+                        .try_into()
+                        .expect("a tile row")
+                });
+                // with AVX in registers: unpack, shuffle, swap halves (24 shuffles for 64
+                // values); else element by element
+                let cols: [[f32; T]; T] = multiversion::target::match_target! {
+                    "x86_64+avx" => {
+                    use std::arch::x86_64::{
+                        __m256, _mm256_permute2f128_ps, _mm256_shuffle_ps, _mm256_unpackhi_ps,
+                        _mm256_unpacklo_ps,
+                    };
+                    let r: [__m256; 8] = rows.map(bytemuck::cast);
+                    // pairs of rows interleaved, then pairs of pairs, then the 128-bit halves swapped
+                    // SAFETY: this arm is compiled only into the clone that multiversion
+                    // dispatches to after detecting AVX at run time; the intrinsics touch
+                    // registers only.
+                    let c = unsafe {
+                        let t = [
+                            _mm256_unpacklo_ps(r[0], r[1]),
+                            _mm256_unpackhi_ps(r[0], r[1]),
+                            _mm256_unpacklo_ps(r[2], r[3]),
+                            _mm256_unpackhi_ps(r[2], r[3]),
+                            _mm256_unpacklo_ps(r[4], r[5]),
+                            _mm256_unpackhi_ps(r[4], r[5]),
+                            _mm256_unpacklo_ps(r[6], r[7]),
+                            _mm256_unpackhi_ps(r[6], r[7]),
+                        ];
+                        let u = [
+                            _mm256_shuffle_ps::<0x44>(t[0], t[2]),
+                            _mm256_shuffle_ps::<0xEE>(t[0], t[2]),
+                            _mm256_shuffle_ps::<0x44>(t[1], t[3]),
+                            _mm256_shuffle_ps::<0xEE>(t[1], t[3]),
+                            _mm256_shuffle_ps::<0x44>(t[4], t[6]),
+                            _mm256_shuffle_ps::<0xEE>(t[4], t[6]),
+                            _mm256_shuffle_ps::<0x44>(t[5], t[7]),
+                            _mm256_shuffle_ps::<0xEE>(t[5], t[7]),
+                        ];
+                        [
+                            _mm256_permute2f128_ps::<0x20>(u[0], u[4]),
+                            _mm256_permute2f128_ps::<0x20>(u[1], u[5]),
+                            _mm256_permute2f128_ps::<0x20>(u[2], u[6]),
+                            _mm256_permute2f128_ps::<0x20>(u[3], u[7]),
+                            _mm256_permute2f128_ps::<0x31>(u[0], u[4]),
+                            _mm256_permute2f128_ps::<0x31>(u[1], u[5]),
+                            _mm256_permute2f128_ps::<0x31>(u[2], u[6]),
+                            _mm256_permute2f128_ps::<0x31>(u[3], u[7]),
+                        ]
+                    };
+                    c.map(bytemuck::cast)
+                    }
+                    _ => std::array::from_fn(|j| std::array::from_fn(|i| rows[i][j])),
+                };
+                for (j, col) in cols.iter().enumerate() {
+                    dst[(c0 + j) * dst_stride + r0..][..T].copy_from_slice(col);
+                }
+            } else {
+                for r in r0..r1 {
+                    for c in c0..c1 {
+                        dst[c * dst_stride + r] = src[r * src_stride + c];
+                    }
                 }
             }
         }
     }
+}
+
+/// `n` rounded up to whole 8-lane vectors.
+fn padded(n: usize) -> usize {
+    n.div_ceil(8) * 8
 }
 
 /// The recursive convolution of one field shape.
@@ -305,10 +375,13 @@ pub(super) struct RecursiveConv {
     cols: usize,
     /// Per Gaussian: signed weight, filter along x (rows of `cols` cells), along y.
     components: Vec<(f32, LineFilter, Option<LineFilter>)>,
-    /// The field transposed, and one Gaussian's x pass (transposed, then back).
+    /// The field transposed (`cols` lines of `padded(rows)` lanes) and one Gaussian's x pass.
     transposed: Vec<f32>,
     pass_t: Vec<f32>,
+    /// The x pass back in rows (`rows` lines of `padded(cols)` lanes), and the sum of the y
+    /// passes. Lanes beyond the field stay 0.
     pass: Vec<f32>,
+    sum: Vec<f32>,
     bufs: PassBuffers,
 }
 
@@ -320,8 +393,13 @@ impl RecursiveConv {
         normalized: bool,
         components: &[(f32, Gaussian)],
     ) -> Self {
-        let n = rows * cols;
-        let big = rows.max(cols);
+        let two_d = rows > 1;
+        let (t_len, r_len) = if two_d {
+            (cols * padded(rows), rows * padded(cols))
+        } else {
+            (0, 0)
+        };
+        let lanes = if two_d { padded(rows.max(cols)) } else { 1 };
         Self {
             rows,
             cols,
@@ -331,14 +409,15 @@ impl RecursiveConv {
                     (
                         w,
                         LineFilter::new(g, normalized, cols, border),
-                        (rows > 1).then(|| LineFilter::new(g, normalized, rows, border)),
+                        two_d.then(|| LineFilter::new(g, normalized, rows, border)),
                     )
                 })
                 .collect(),
-            transposed: vec![0.0; if rows > 1 { n } else { 0 }],
-            pass_t: vec![0.0; if rows > 1 { n } else { 0 }],
-            pass: vec![0.0; if rows > 1 { n } else { 0 }],
-            bufs: PassBuffers::new(big, big),
+            transposed: vec![0.0; t_len],
+            pass_t: vec![0.0; t_len],
+            pass: vec![0.0; r_len],
+            sum: vec![0.0; r_len],
+            bufs: PassBuffers::new(rows.max(cols), lanes),
         }
     }
 
@@ -355,21 +434,25 @@ impl RecursiveConv {
             }
             return;
         }
-        // x runs along rows: pass on the transpose (lines of `cols` cells, `rows` lanes)
-        transpose(input, rows, cols, &mut self.transposed);
+        let (rp, cp) = (padded(rows), padded(cols));
+        // x runs along rows: pass on the transpose (lines of `cols` cells, rows as lanes)
+        transpose(input, cols, rows, cols, &mut self.transposed, rp);
         for (i, (w, fx, fy)) in self.components.iter().enumerate() {
             filter_lines(
                 fx,
                 &self.transposed,
-                rows,
+                rp,
                 &mut self.bufs,
                 &mut self.pass_t,
                 1.0,
                 false,
             );
-            transpose(&self.pass_t, cols, rows, &mut self.pass);
+            transpose(&self.pass_t, rp, cols, rows, &mut self.pass, cp);
             let fy = fy.as_ref().expect("2-D fields have a y filter");
-            filter_lines(fy, &self.pass, cols, &mut self.bufs, out, *w, i > 0);
+            filter_lines(fy, &self.pass, cp, &mut self.bufs, &mut self.sum, *w, i > 0);
+        }
+        for (o, s) in out.chunks_exact_mut(cols).zip(self.sum.chunks_exact(cp)) {
+            o.copy_from_slice(&s[..cols]);
         }
     }
 }
@@ -463,7 +546,7 @@ mod tests {
         let (rows, cols) = (19, 37);
         let src: Vec<f32> = (0..rows * cols).map(|i| i as f32).collect();
         let mut t = vec![0.0; rows * cols];
-        transpose(&src, rows, cols, &mut t);
+        transpose(&src, cols, rows, cols, &mut t, rows);
         for r in 0..rows {
             for c in 0..cols {
                 assert_eq!(t[c * rows + r], src[r * cols + c]);
