@@ -27,6 +27,49 @@ pub fn exp(x: f32) -> f32 {
     p * scale
 }
 
+/// ln x for finite x > 0 (f32), absolute error below 1e-6 on (0, 1] (relative elsewhere).
+///
+/// x = m 2^e with m in [sqrt(1/2), sqrt(2)); ln m = 2 atanh(t), t = (m - 1) / (m + 1), by its
+/// odd series to t^9 (|t| <= 0.172: truncation below 2e-9). Branch-free bit arithmetic: a loop
+/// over it vectorises.
+#[inline(always)]
+pub fn ln(x: f32) -> f32 {
+    const SQRT_HALF_BITS: u32 = 0x3f35_04f3; // sqrt(1/2)
+    let bits = x.to_bits();
+    // shift the exponent so the mantissa lands in [sqrt(1/2), sqrt(2))
+    let shifted = bits.wrapping_sub(SQRT_HALF_BITS);
+    let e = ((shifted as i32) >> 23) as f32;
+    let m = f32::from_bits((shifted & 0x007f_ffff).wrapping_add(SQRT_HALF_BITS));
+    let t = (m - 1.0) / (m + 1.0);
+    let t2 = t * t;
+    let series =
+        t * (2.0 + t2 * (2.0 / 3.0 + t2 * (2.0 / 5.0 + t2 * (2.0 / 7.0 + t2 * (2.0 / 9.0)))));
+    e * std::f32::consts::LN_2 + series
+}
+
+/// (cos 2 pi x, sin 2 pi x) for x in [0, 1) (f32, error below 5e-7).
+///
+/// The nearest quarter turn k/4 is split off, the rest (|phi| <= pi/4) goes through Taylor
+/// polynomials to phi^10 / phi^9, and the quadrant rotates the pair: no branches.
+#[inline(always)]
+pub fn cos_sin_turns(x: f32) -> (f32, f32) {
+    const ROUND: f32 = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer
+    let q = (4.0 * x + ROUND) - ROUND;
+    let phi = (x - 0.25 * q) * std::f32::consts::TAU;
+    let p2 = phi * phi;
+    let s = phi
+        * (1.0
+            + p2 * (-1.0 / 6.0
+                + p2 * (1.0 / 120.0 + p2 * (-1.0 / 5040.0 + p2 * (1.0 / 362_880.0)))));
+    let c = 1.0
+        + p2 * (-0.5
+            + p2 * (1.0 / 24.0
+                + p2 * (-1.0 / 720.0 + p2 * (1.0 / 40_320.0 + p2 * (-1.0 / 3_628_800.0)))));
+    let k = (q as i32) & 3;
+    let (c, s) = if k & 1 == 1 { (-s, c) } else { (c, s) };
+    if k & 2 == 2 { (-c, -s) } else { (c, s) }
+}
+
 /// The field's sigmoid 1 / (1 + e^(-beta u)).
 #[inline(always)]
 pub fn sigmoid(beta: f32, u: f32) -> f32 {
@@ -47,6 +90,34 @@ mod tests {
             x += 0.0137;
         }
         assert!(worst < 5e-7, "worst relative error {worst}");
+    }
+
+    #[test]
+    fn ln_matches_the_standard_library() {
+        let mut worst = 0.0f64;
+        let mut x = 1e-8f32;
+        while x < 1e6 {
+            let (fast, exact) = (f64::from(ln(x)), f64::from(x).ln());
+            worst = worst.max((fast - exact).abs() / exact.abs().max(1.0));
+            x *= 1.000_37;
+        }
+        assert!(worst < 1e-6, "worst error {worst}");
+    }
+
+    #[test]
+    fn cos_sin_turns_matches_the_standard_library() {
+        let mut worst = 0.0f64;
+        for i in 0..100_000 {
+            let x = i as f32 / 100_000.0;
+            let (c, s) = cos_sin_turns(x);
+            let a = f64::from(x) * std::f64::consts::TAU;
+            worst = worst.max(
+                (f64::from(c) - a.cos())
+                    .abs()
+                    .max((f64::from(s) - a.sin()).abs()),
+            );
+        }
+        assert!(worst < 5e-7, "worst error {worst}");
     }
 
     #[test]

@@ -213,14 +213,7 @@ impl Population {
         match self.scheme {
             Scheme::Paper => {
                 // Integrate everything first (a loop the compiler vectorises), then reset.
-                let half = 0.5 * dt_ms;
-                for i in 0..n {
-                    let (mut v, u, cur) = (self.v[i], self.u[i], current[i]);
-                    v += half * (0.04 * v * v + 5.0 * v + 140.0 - u + cur);
-                    v += half * (0.04 * v * v + 5.0 * v + 140.0 - u + cur);
-                    self.u[i] = u + dt_ms * self.a[i] * (self.b[i] * v - u);
-                    self.v[i] = v;
-                }
+                paper_half_steps(dt_ms, &mut self.v, &mut self.u, &self.a, &self.b, current);
                 for i in 0..n {
                     if self.v[i] >= V_PEAK {
                         self.v[i] = self.c[i];
@@ -282,6 +275,22 @@ pub fn spike_times(cell: CellType, current: f64, ms: u32, scheme: Scheme) -> Vec
         }
     }
     times
+}
+
+/// The paper's scheme for every neuron: v twice by dt/2, then u by dt (compiled per SIMD level;
+/// the same bits on each).
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
+fn paper_half_steps(dt_ms: f64, v: &mut [f64], u: &mut [f64], a: &[f64], b: &[f64], cur: &[f64]) {
+    let half = 0.5 * dt_ms;
+    let n = v.len();
+    let (u, a, b, cur) = (&mut u[..n], &a[..n], &b[..n], &cur[..n]);
+    for i in 0..n {
+        let (mut vi, ui, ci) = (v[i], u[i], cur[i]);
+        vi += half * (0.04 * vi * vi + 5.0 * vi + 140.0 - ui + ci);
+        vi += half * (0.04 * vi * vi + 5.0 * vi + 140.0 - ui + ci);
+        u[i] = ui + dt_ms * a[i] * (b[i] * vi - ui);
+        v[i] = vi;
+    }
 }
 
 #[cfg(test)]

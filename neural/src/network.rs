@@ -73,6 +73,9 @@ pub struct IzhikevichNetwork {
     synaptic: Vec<f32>,
     fired: Vec<u32>,
     rng: Rng,
+    /// The thalamic noise of a tick (standard normals) and the random draws behind it.
+    thalamic: Vec<f32>,
+    draws: Vec<u32>,
     tick: u64,
 }
 
@@ -198,6 +201,8 @@ impl IzhikevichNetwork {
             synaptic: vec![0.0; n],
             fired: Vec::with_capacity(n),
             rng,
+            thalamic: vec![0.0; n],
+            draws: vec![0; n + 1],
             tick: 0,
         })
     }
@@ -235,10 +240,10 @@ impl IzhikevichNetwork {
         match &self.synapses {
             Synapses::Dense(w) => {
                 for &pre in &self.fired {
-                    let row = &w[pre as usize * n..(pre as usize + 1) * n];
-                    for (c, &wij) in self.synaptic.iter_mut().zip(row) {
-                        *c += wij;
-                    }
+                    add_row(
+                        &mut self.synaptic,
+                        &w[pre as usize * n..(pre as usize + 1) * n],
+                    );
                 }
             }
             Synapses::Sparse {
@@ -258,16 +263,32 @@ impl IzhikevichNetwork {
             self.params.thalamic_excitatory,
             self.params.thalamic_inhibitory,
         );
-        for (i, (c, &syn)) in self.current.iter_mut().zip(&self.synaptic).enumerate() {
-            let sd = if i < ne { sd_e } else { sd_i };
-            *c = sd * noise::normal(&mut self.rng) + f64::from(syn);
-        }
+        noise::fill_normal(&mut self.rng, &mut self.draws, &mut self.thalamic);
+        let (cur, syn, z) = (&mut self.current, &self.synaptic, &self.thalamic);
+        mix(&mut cur[..ne], &syn[..ne], &z[..ne], sd_e);
+        mix(&mut cur[ne..], &syn[ne..], &z[ne..], sd_i);
         for (c, &e) in self.current.iter_mut().zip(external) {
             *c += e;
         }
         self.population.step(1.0, &self.current, &mut self.fired);
         self.tick += 1;
         &self.fired
+    }
+}
+
+/// `current = sd z + synaptic`, compiled per SIMD level (the same bits on each).
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
+fn mix(current: &mut [f64], synaptic: &[f32], z: &[f32], sd: f64) {
+    for ((c, &s), &z) in current.iter_mut().zip(synaptic).zip(z) {
+        *c = sd * f64::from(z) + f64::from(s);
+    }
+}
+
+/// `acc += row`, compiled per SIMD level (the same bits on each).
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
+fn add_row(acc: &mut [f32], row: &[f32]) {
+    for (c, &w) in acc.iter_mut().zip(row) {
+        *c += w;
     }
 }
 
