@@ -48,14 +48,16 @@ fn fields(c: &mut Criterion) {
         g.bench_function(format!("2d-100x100-{name}"), |b| {
             b.iter(|| f.step(1.0, &input))
         });
-        let (mut f, input) = field_with_bump(FieldParams {
-            method,
-            border: Border::Zero,
-            ..FieldParams::detection().in_2d(101, 101)
-        });
-        g.bench_function(format!("2d-101x101-zero-border-{name}"), |b| {
-            b.iter(|| f.step(1.0, &input))
-        });
+        for n in [100, 101] {
+            let (mut f, input) = field_with_bump(FieldParams {
+                method,
+                border: Border::Zero,
+                ..FieldParams::detection().in_2d(n, n)
+            });
+            g.bench_function(format!("2d-{n}x{n}-zero-border-{name}"), |b| {
+                b.iter(|| f.step(1.0, &input))
+            });
+        }
     }
     g.finish();
 }

@@ -375,11 +375,13 @@ pub(super) struct RecursiveConv {
     cols: usize,
     /// Per Gaussian: signed weight, filter along x (rows of `cols` cells), along y.
     components: Vec<(f32, LineFilter, Option<LineFilter>)>,
-    /// The field transposed (`cols` lines of `padded(rows)` lanes) and one Gaussian's x pass.
+    /// The field transposed (`padded(cols)` lines of `padded(rows)` lanes) and one Gaussian's
+    /// x pass.
     transposed: Vec<f32>,
     pass_t: Vec<f32>,
-    /// The x pass back in rows (`rows` lines of `padded(cols)` lanes), and the sum of the y
-    /// passes. Lanes beyond the field stay 0.
+    /// The x pass back in rows (`padded(rows)` lines of `padded(cols)` lanes), and the sum of
+    /// the y passes. Lines and lanes beyond the field stay 0: the passes run over the field's
+    /// lines only.
     pass: Vec<f32>,
     sum: Vec<f32>,
     bufs: PassBuffers,
@@ -394,8 +396,9 @@ impl RecursiveConv {
         components: &[(f32, Gaussian)],
     ) -> Self {
         let two_d = rows > 1;
+        // both dimensions padded, so the transposes between passes are whole 8 x 8 tiles
         let (t_len, r_len) = if two_d {
-            (cols * padded(rows), rows * padded(cols))
+            (padded(cols) * padded(rows), padded(rows) * padded(cols))
         } else {
             (0, 0)
         };
@@ -447,7 +450,7 @@ impl RecursiveConv {
                 1.0,
                 false,
             );
-            transpose(&self.pass_t, rp, cols, rows, &mut self.pass, cp);
+            transpose(&self.pass_t, rp, cp, rp, &mut self.pass, cp);
             let fy = fy.as_ref().expect("2-D fields have a y filter");
             filter_lines(fy, &self.pass, cp, &mut self.bufs, &mut self.sum, *w, i > 0);
         }
