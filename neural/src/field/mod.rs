@@ -213,7 +213,14 @@ impl FieldParams {
                 k.inhibition,
             ),
         ] {
-            check(M, sigma, f64::from(g.sigma), g.sigma > 0.0, "> 0 cells")?;
+            // wider than any field: the kernels' working memory grows with the width
+            check(
+                M,
+                sigma,
+                f64::from(g.sigma),
+                g.sigma > 0.0 && g.sigma <= 4096.0,
+                "0 < sigma <= 4096 cells",
+            )?;
             check(
                 M,
                 amplitude,
@@ -694,6 +701,16 @@ mod tests {
             },
             FieldParams {
                 h: f32::NAN,
+                ..FieldParams::detection()
+            },
+            FieldParams {
+                kernel: KernelParams {
+                    inhibition: Gaussian {
+                        amplitude: 1.0,
+                        sigma: 1e7,
+                    },
+                    ..KernelParams::default()
+                },
                 ..FieldParams::detection()
             },
             FieldParams {
