@@ -659,6 +659,46 @@ mod tests {
     }
 
     #[test]
+    fn tiny_and_thin_fields_work_with_every_method() {
+        for border in [Border::Circular, Border::Zero] {
+            for (rows, cols) in [
+                (1, 1),
+                (1, 2),
+                (2, 1),
+                (2, 2),
+                (3, 1),
+                (1, 3),
+                (9, 2),
+                (2, 17),
+            ] {
+                let base = FieldParams {
+                    border,
+                    ..FieldParams::memory().in_2d(rows, cols)
+                };
+                let input = vec![6.0; rows * cols];
+                let fields: Vec<NeuralField> = [Method::Separable, Method::Fft, Method::Recursive]
+                    .into_iter()
+                    .map(|method| {
+                        let mut f = NeuralField::new(FieldParams { method, ..base }).unwrap();
+                        for _ in 0..20 {
+                            f.step(1.0, &input);
+                        }
+                        f
+                    })
+                    .collect();
+                for f in &fields[1..] {
+                    let d = worst(fields[0].lateral(), f.lateral());
+                    assert!(
+                        d < 1e-4 * 57.5,
+                        "{border:?} {rows}x{cols} {:?}: lateral differs by {d}",
+                        f.method()
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn auto_picks_recursive_in_2d_and_an_exact_method_in_1d() {
         let method = |p| NeuralField::new(p).unwrap().method();
         assert_eq!(
