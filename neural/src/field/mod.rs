@@ -83,7 +83,8 @@ pub enum Border {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
-    /// Recursive filters for 2-D fields, else the cheaper exact method by operation count.
+    /// The cheapest by operation count: recursive filters for 2-D fields with wide kernels;
+    /// in 1-D only the exact methods compete.
     Auto,
     /// Separable 1-D passes per Gaussian (exact).
     Separable,
@@ -245,6 +246,8 @@ impl FieldParams {
 struct Taps {
     /// Signed weight of the component (negative for inhibition).
     weight: f32,
+    /// Width in cells (the recursive filters work from it, not from the taps).
+    sigma: f32,
     radius: usize,
     /// 2 radius + 1 taps; with `normalized` they sum to 1 per axis.
     taps: Vec<f32>,
@@ -267,6 +270,7 @@ fn taps(g: Gaussian, sign: f32, k: &KernelParams) -> Option<Taps> {
     }
     Some(Taps {
         weight: sign * g.amplitude,
+        sigma: g.sigma,
         radius,
         taps,
     })
@@ -324,8 +328,9 @@ impl NeuralField {
                     1.0
                 };
                 let fft = penalty * 2.0 * 5.0 * cells * cells.log2().max(1.0);
-                // Two passes per axis and Gaussian of 8 multiply-adds each, plus the
-                // transposes; in 1-D its single line is latency-bound: not a candidate there.
+                // About 20 vector operations per cell, axis and Gaussian (causal and anticausal
+                // recursions), plus the transposes; in 1-D its single line is latency-bound:
+                // not a candidate there.
                 let recursive = cells * (components.len() as f64 * axes * 20.0 + 6.0);
                 if rows > 1 && cols > 1 && recursive < separable.min(fft) {
                     Method::Recursive
@@ -344,20 +349,13 @@ impl NeuralField {
                 params.border,
                 &components,
             ))),
-            Method::Recursive => {
-                let gaussians: Vec<(f32, Gaussian)> = [(1.0, k.excitation), (-1.0, k.inhibition)]
-                    .into_iter()
-                    .filter(|(_, g)| g.amplitude != 0.0)
-                    .map(|(sign, g)| (sign * g.amplitude, g))
-                    .collect();
-                Conv::Recursive(Box::new(RecursiveConv::new(
-                    rows,
-                    cols,
-                    params.border,
-                    k.normalized,
-                    &gaussians,
-                )))
-            }
+            Method::Recursive => Conv::Recursive(Box::new(RecursiveConv::new(
+                rows,
+                cols,
+                params.border,
+                k.normalized,
+                &components,
+            ))),
             _ => Conv::Separable(SeparableConv::new(rows, cols, components)),
         };
         let n = rows * cols;

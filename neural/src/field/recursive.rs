@@ -1,18 +1,19 @@
 //! Recursive (IIR) Gaussian convolution, after Deriche (1993): along a line, a Gaussian is the sum
 //! of a causal and an anticausal recursive filter (here each two second-order sections), so each
-//! cell costs the same few multiply-adds whatever the width. In 2-D each Gaussian is a pass along x, then along y.
+//! cell costs the same few multiply-adds whatever the width. In 2-D each Gaussian is a pass
+//! along x, then along y.
 //!
 //! It is an approximation: the Gaussian is replaced by two damped cosines, fitted here to within
 //! 1.7e-4 of its peak (see [`FIT`]). Everything else is exact: a zero border starts both filters
 //! from rest, a circular border starts them from the periodic steady state.
 //!
 //! The passes run along lines side by side ("lanes"): element `(n, l)` of a pass is at
-//! `n * lanes + l`, so one step of the recursion is a loop over contiguous lanes that the
-//! compiler vectorises. A pass along x therefore works on the transposed field.
+//! `n * lanes + l`, so one step of the recursion over 8 contiguous lanes is one vector
+//! operation. A pass along x therefore works on the transposed field.
 
 use multiversion::multiversion;
 
-use super::{Border, Gaussian};
+use super::{Border, Taps};
 
 /// exp(-x²/2) ≈ Σ_j e^(-b_j x) (a_j cos(w_j x) + c_j sin(w_j x)) for x >= 0, as (a, c, w, b).
 ///
@@ -74,9 +75,10 @@ pub(super) struct LineFilter {
 }
 
 impl LineFilter {
-    /// The filter of Gaussian `g` (normalised to sum 1, or peak 1) along lines of `len` cells.
-    pub(super) fn new(g: Gaussian, normalized: bool, len: usize, border: Border) -> Self {
-        let sigma = f64::from(g.sigma);
+    /// The filter of a Gaussian of width `sigma` (normalised to sum 1, or peak 1) along lines
+    /// of `len` cells.
+    pub(super) fn new(sigma: f32, normalized: bool, len: usize, border: Border) -> Self {
+        let sigma = f64::from(sigma);
         // The responses decay as e^(-1.67 k / sigma): 40 sigma is far below f32.
         let reach = (40.0 * sigma).ceil() as usize + 8;
         let terms: Vec<Vec<f64>> = FIT
@@ -295,25 +297,25 @@ pub(super) fn transpose(
         for c0 in (0..cols).step_by(T) {
             let c1 = (c0 + T).min(cols);
             if r1 - r0 == T && c1 - c0 == T {
-                let rows: [[f32; T]; T] = std::array::from_fn(|i| {
+                let tile: [[f32; T]; T] = std::array::from_fn(|i| {
                     src[(r0 + i) * src_stride + c0..][..T]
                         .try_into()
                         .expect("a tile row")
                 });
                 // with AVX in registers: unpack, shuffle, swap halves (24 shuffles for 64
                 // values); else element by element
-                let cols: [[f32; T]; T] = multiversion::target::match_target! {
+                let transposed: [[f32; T]; T] = multiversion::target::match_target! {
                     "x86_64+avx" => {
                     use std::arch::x86_64::{
                         __m256, _mm256_permute2f128_ps, _mm256_shuffle_ps, _mm256_unpackhi_ps,
                         _mm256_unpacklo_ps,
                     };
-                    let r: [__m256; 8] = rows.map(bytemuck::cast);
-                    // pairs of rows interleaved, then pairs of pairs, then the 128-bit halves swapped
+                    let r: [__m256; 8] = tile.map(bytemuck::cast);
                     // SAFETY: this arm is compiled only into the clone that multiversion
                     // dispatches to after detecting AVX at run time; the intrinsics touch
                     // registers only.
                     let c = unsafe {
+                        // pairs of rows interleaved, then pairs of pairs, then halves swapped
                         let t = [
                             _mm256_unpacklo_ps(r[0], r[1]),
                             _mm256_unpackhi_ps(r[0], r[1]),
@@ -347,9 +349,9 @@ pub(super) fn transpose(
                     };
                     c.map(bytemuck::cast)
                     }
-                    _ => std::array::from_fn(|j| std::array::from_fn(|i| rows[i][j])),
+                    _ => std::array::from_fn(|j| std::array::from_fn(|i| tile[i][j])),
                 };
-                for (j, col) in cols.iter().enumerate() {
+                for (j, col) in transposed.iter().enumerate() {
                     dst[(c0 + j) * dst_stride + r0..][..T].copy_from_slice(col);
                 }
             } else {
@@ -393,7 +395,7 @@ impl RecursiveConv {
         cols: usize,
         border: Border,
         normalized: bool,
-        components: &[(f32, Gaussian)],
+        components: &[Taps],
     ) -> Self {
         let two_d = rows > 1;
         // both dimensions padded, so the transposes between passes are whole 8 x 8 tiles
@@ -408,11 +410,11 @@ impl RecursiveConv {
             cols,
             components: components
                 .iter()
-                .map(|&(w, g)| {
+                .map(|t| {
                     (
-                        w,
-                        LineFilter::new(g, normalized, cols, border),
-                        two_d.then(|| LineFilter::new(g, normalized, rows, border)),
+                        t.weight,
+                        LineFilter::new(t.sigma, normalized, cols, border),
+                        two_d.then(|| LineFilter::new(t.sigma, normalized, rows, border)),
                     )
                 })
                 .collect(),
@@ -483,12 +485,8 @@ mod tests {
         for sigma in [0.7f32, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0] {
             let len = (12.0 * sigma) as usize + 20;
             let at = len / 2;
-            let g = Gaussian {
-                amplitude: 1.0,
-                sigma,
-            };
             // peak 1: compare with the Gaussian itself
-            let y = impulse_response(&LineFilter::new(g, false, len, Border::Zero), at);
+            let y = impulse_response(&LineFilter::new(sigma, false, len, Border::Zero), at);
             let worst = y
                 .iter()
                 .enumerate()
@@ -500,7 +498,7 @@ mod tests {
                 "sigma {sigma}: worst error {worst} of the peak"
             );
             // normalised: sums to 1
-            let y = impulse_response(&LineFilter::new(g, true, len, Border::Zero), at);
+            let y = impulse_response(&LineFilter::new(sigma, true, len, Border::Zero), at);
             let sum: f32 = y.iter().sum();
             // f32 rounding over the recursion grows with the width: 1e-4 at sigma 100
             assert!((sum - 1.0).abs() < 3e-4, "sigma {sigma}: sum {sum}");
@@ -510,11 +508,7 @@ mod tests {
     #[test]
     fn a_circular_border_wraps_the_response_around() {
         let (len, sigma) = (40usize, 6.0f32);
-        let g = Gaussian {
-            amplitude: 1.0,
-            sigma,
-        };
-        let f = LineFilter::new(g, false, len, Border::Circular);
+        let f = LineFilter::new(sigma, false, len, Border::Circular);
         for at in [0, 3, 20, 39] {
             let y = impulse_response(&f, at);
             for (n, &v) in y.iter().enumerate() {
@@ -532,11 +526,7 @@ mod tests {
 
     #[test]
     fn a_zero_border_loses_what_falls_off_the_edge() {
-        let g = Gaussian {
-            amplitude: 1.0,
-            sigma: 4.0,
-        };
-        let f = LineFilter::new(g, true, 30, Border::Zero);
+        let f = LineFilter::new(4.0, true, 30, Border::Zero);
         let y = impulse_response(&f, 0);
         let sum: f32 = y.iter().sum();
         // half the Gaussian and the centre cell stay on the line
