@@ -328,10 +328,18 @@ impl NeuralField {
                     1.0
                 };
                 let fft = penalty * 2.0 * 5.0 * cells * cells.log2().max(1.0);
-                // About 20 vector operations per cell, axis and Gaussian (causal and anticausal
-                // recursions), plus the transposes; in 1-D its single line is latency-bound:
-                // not a candidate there.
-                let recursive = cells * (components.len() as f64 * axes * 20.0 + 6.0);
+                // Per cell, axis and Gaussian the passes' vector operations, plus the
+                // transposes; in 1-D its single line is latency-bound: not a candidate there.
+                let recursive = cells
+                    * (6.0
+                        + components
+                            .iter()
+                            .map(|t| {
+                                (recursive::ops_per_cell(t, cols)
+                                    + recursive::ops_per_cell(t, rows))
+                                    as f64
+                            })
+                            .sum::<f64>());
                 if rows > 1 && cols > 1 && recursive < separable.min(fft) {
                     Method::Recursive
                 } else if separable <= fft {

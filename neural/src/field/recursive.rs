@@ -1,11 +1,19 @@
-//! Recursive (IIR) Gaussian convolution, after Deriche (1993): along a line, a Gaussian is the sum
-//! of a causal and an anticausal recursive filter (here each two second-order sections), so each
-//! cell costs the same few multiply-adds whatever the width. In 2-D each Gaussian is a pass
-//! along x, then along y.
+//! Recursive (IIR) Gaussian convolution: along a line, a Gaussian is approximated by a causal
+//! all-pole filter of six poles run forward, then the same filter run backward (the kernel is the
+//! filter's impulse response correlated with itself, symmetric by construction). Realised as three
+//! second-order sections each way, a cell costs 13 vector operations per Gaussian and axis,
+//! whatever the width. In 2-D each Gaussian is a pass along x, then along y.
 //!
-//! It is an approximation: the Gaussian is replaced by two damped cosines, fitted here to within
-//! 1.7e-4 of its peak (see [`FIT`]). Everything else is exact: a zero border starts both filters
-//! from rest, a circular border starts them from the periodic steady state.
+//! The poles are fitted per width (see [`POLES`] and `neural/tools/fit_recursive_gaussian.py`):
+//! within 2.6e-4 of the peak for widths of 5 to 100 cells, 3.4e-4 from 3 to 5 (measured in f32,
+//! every 2%). Narrower and wider Gaussians go through their sampled taps instead (exact): below 3
+//! cells the all-pole fit is poor, beyond 100 the f32 coefficients hold poles that close to 1
+//! too coarsely (errors of 1e-3 at 240).
+//!
+//! The borders are exact for the fitted kernel: with a zero border the forward filter starts
+//! from rest and the backward one from the forward filter's ringing beyond the edge (a fixed
+//! linear map of its last state); with a circular border both start in the periodic steady
+//! state (the state responses folded onto the ring, against the wrapped input).
 //!
 //! The passes run along lines side by side ("lanes"): element `(n, l)` of a pass is at
 //! `n * lanes + l`, so one step of the recursion over 8 contiguous lanes is one vector
@@ -15,31 +23,103 @@ use multiversion::multiversion;
 
 use super::{Border, Taps};
 
-/// exp(-x²/2) ≈ Σ_j e^(-b_j x) (a_j cos(w_j x) + c_j sin(w_j x)) for x >= 0, as (a, c, w, b).
-///
-/// Deriche's form; the numbers are our minimax fit over [0, 12] (max error 1.66e-4 of the peak;
-/// Deriche's published set gives 5.2e-4).
-const FIT: [(f64, f64, f64, f64); 2] = [
-    (
-        1.655_355_436_499_088,
-        3.408_062_633_213_450_7,
-        0.628_684_705_739_680_4,
-        1.740_457_033_152_089,
-    ),
-    (
-        -0.655_520_997_974_288_9,
-        -0.175_515_770_613_518_45,
-        1.990_577_026_335_84,
-        1.673_475_246_227_242_2,
-    ),
+/// Narrowest and widest Gaussian (sigma, cells) done by recursion.
+const RECURSIVE_SIGMAS: (f32, f32) = (3.0, 100.0);
+
+/// Grid of the pole table: sigma_k = 3 * 2^(k / 8).
+const POLES_PER_OCTAVE: f64 = 8.0;
+
+/// The fitted poles exp((-b_j ± i w_j) / sigma) as `[b_0, w_0, b_1, w_1, b_2, w_2]` per grid
+/// width, interpolated linearly in log sigma between them (the last row serves all wider ones:
+/// the fit has converged to its continuous limit there). Output of
+/// `neural/tools/fit_recursive_gaussian.py`, which also checks the interpolation half-way between
+/// grid points.
+#[rustfmt::skip]
+const POLES: [[f64; 6]; 41] = [
+    [1.28213589636, 0.469063912374, 1.22599609551, 1.43970863477, 1.08557948215, 2.55042648566], // sigma 3.0
+    [1.30271623762, 0.471726592039, 1.24540315265, 1.4488894438, 1.10418397779, 2.56624337755], // sigma 3.272
+    [1.31670984618, 0.475011030919, 1.25966120152, 1.45837277426, 1.11821447647, 2.58243166871], // sigma 3.568
+    [1.3350662258, 0.476841956361, 1.27743868767, 1.46394244338, 1.13456111794, 2.59181904752], // sigma 3.891
+    [1.34651691001, 0.478509649805, 1.28798672504, 1.46930856147, 1.14312647884, 2.6020268811], // sigma 4.243
+    [1.35656891658, 0.480157161353, 1.29775113361, 1.4742972697, 1.15198314758, 2.6104985684], // sigma 4.627
+    [1.36380751557, 0.481710832901, 1.30474521932, 1.4790782171, 1.15866596176, 2.61896037896], // sigma 5.045
+    [1.37249065356, 0.482767348863, 1.31322062918, 1.48220577157, 1.16621816038, 2.62425553828], // sigma 5.502
+    [1.37861385136, 0.483723354693, 1.31903737531, 1.48515976281, 1.17141601017, 2.62949038469], // sigma 6.0
+    [1.38339949556, 0.484545832888, 1.32357833196, 1.48769010805, 1.1752166235, 2.63410849537], // sigma 6.543
+    [1.38812743519, 0.485237434811, 1.3281507684, 1.48976331003, 1.17938962586, 2.63774304902], // sigma 7.135
+    [1.39177343064, 0.485816788579, 1.33163610165, 1.49154534007, 1.18240192091, 2.64083266098], // sigma 7.781
+    [1.39497495754, 0.486309717581, 1.33470780427, 1.49305746494, 1.18518413546, 2.6434964835], // sigma 8.485
+    [1.39771033695, 0.486717431719, 1.33733198961, 1.49430067066, 1.18750443992, 2.6456591281], // sigma 9.253
+    [1.4000370267, 0.487059931715, 1.33956739726, 1.49534579166, 1.18948497439, 2.64747408639], // sigma 10.09
+    [1.40193586838, 0.487352275055, 1.34138605615, 1.4962400331, 1.19108689544, 2.64904022794], // sigma 11.0
+    [1.40355391189, 0.487598424199, 1.342938257, 1.49699254203, 1.19246388357, 2.65035413724], // sigma 12.0
+    [1.40491594942, 0.487805106746, 1.34424406869, 1.49762418752, 1.19361756026, 2.6514565692], // sigma 13.09
+    [1.40606082454, 0.487979303122, 1.34534150079, 1.49815661066, 1.19458721905, 2.65238656164], // sigma 14.27
+    [1.4070247903, 0.488125891366, 1.3462654496, 1.49860462411, 1.19540334753, 2.65316895781], // sigma 15.56
+    [1.40783592482, 0.488249269126, 1.34704285562, 1.49898168811, 1.19608989262, 2.6538274193], // sigma 16.97
+    [1.40851838943, 0.488353085646, 1.34769688329, 1.49929897111, 1.19666734369, 2.65438150233], // sigma 18.51
+    [1.40909253181, 0.488440448416, 1.3482470847, 1.49956595897, 1.19715307971, 2.65484771467], // sigma 20.18
+    [1.40957551958, 0.488513948749, 1.3487099095, 1.49979057954, 1.19756161572, 2.65523994272], // sigma 22.01
+    [1.40998179512, 0.488575779756, 1.34909920383, 1.49997953732, 1.19790519589, 2.65556990134], // sigma 24.0
+    [1.41032353816, 0.488627790202, 1.34942664871, 1.50013848082, 1.19819415616, 2.65584745275], // sigma 26.17
+    [1.41061098283, 0.488671536125, 1.34970205464, 1.50027217315, 1.19843717421, 2.65608091108], // sigma 28.54
+    [1.41085272359, 0.488708342812, 1.34993368478, 1.50038464387, 1.19864156547, 2.65627728197], // sigma 31.12
+    [1.41105605308, 0.488739291911, 1.35012849072, 1.50047922171, 1.19881343909, 2.65644243768], // sigma 33.94
+    [1.41122703424, 0.488765327453, 1.3502923099, 1.50055878202, 1.19895797713, 2.65658135222], // sigma 37.01
+    [1.41137086759, 0.488787212699, 1.35043010145, 1.50062566872, 1.19907953084, 2.65669816157], // sigma 40.36
+    [1.41149179942, 0.488805627546, 1.35054596434, 1.5006819397, 1.19918174741, 2.65679641321], // sigma 44.02
+    [1.41159350607, 0.488821114103, 1.35064340808, 1.50072926109, 1.19926771151, 2.65687903573], // sigma 48.0
+    [1.41167904353, 0.488834133822, 1.35072535294, 1.50076905017, 1.19933999635, 2.6569485165], // sigma 52.34
+    [1.41175096341, 0.488845086246, 1.3507942553, 1.50080252022, 1.19940078297, 2.65700695669], // sigma 57.08
+    [1.41181144482, 0.488854295869, 1.35085219964, 1.50083066536, 1.19945189586, 2.65705609645], // sigma 62.25
+    [1.41186232107, 0.488862039572, 1.35090093946, 1.50085432282, 1.19949488154, 2.65709741031], // sigma 67.88
+    [1.41190507455, 0.488868556732, 1.35094190272, 1.5008742391, 1.19953102872, 2.65713217842], // sigma 74.03
+    [1.41194106725, 0.488874020347, 1.35097636217, 1.5008909519, 1.1995614101, 2.65716139267], // sigma 80.73
+    [1.41197125984, 0.488878639777, 1.35100530382, 1.50090505254, 1.19958694548, 2.65718599216], // sigma 88.03
+    [1.41199673822, 0.488882507057, 1.35102971172, 1.50091687268, 1.19960847264, 2.65720662914], // sigma 96.0
 ];
 
-/// `h[first..]` wrapped onto a ring of `len` cells (index 0 = distance `first`), without the
-/// tail below f32 resolution.
-fn fold(h: &[f64], first: usize, len: usize) -> Vec<f32> {
+/// The three sections' feedback, `s[n] = in[n] + a[0] s[n-1] + a[1] s[n-2]`, for width `sigma`
+/// (within [`RECURSIVE_SIGMAS`]).
+fn sections(sigma: f64) -> [[f32; 2]; 3] {
+    let t = ((sigma / f64::from(RECURSIVE_SIGMAS.0)).log2() * POLES_PER_OCTAVE)
+        .clamp(0.0, (POLES.len() - 1) as f64);
+    let i = (t.floor() as usize).min(POLES.len() - 2);
+    let f = t - i as f64;
+    std::array::from_fn(|j| {
+        let at = |k: usize| (1.0 - f) * POLES[i][k] + f * POLES[i + 1][k];
+        let (b, w) = (at(2 * j), at(2 * j + 1));
+        let r = (-b / sigma).exp();
+        [(2.0 * r * (w / sigma).cos()) as f32, (-r * r) as f32]
+    })
+}
+
+/// Runs the three sections (f64, from the f32 coefficients actually used) over `input`, from the
+/// states `state` (`[s_j[n-1], s_j[n-2]]` per section), giving every section's output.
+fn run_sections(
+    a: &[[f32; 2]; 3],
+    state: &mut [[f64; 2]; 3],
+    input: impl Iterator<Item = f64>,
+) -> Vec<[f64; 3]> {
+    input
+        .map(|x| {
+            let mut v = x;
+            let mut out = [0.0; 3];
+            for (j, s) in state.iter_mut().enumerate() {
+                v += f64::from(a[j][0]) * s[0] + f64::from(a[j][1]) * s[1];
+                *s = [v, s[0]];
+                out[j] = v;
+            }
+            out
+        })
+        .collect()
+}
+
+/// `h[..]` wrapped onto a ring of `len` cells, without the tail below f32 resolution.
+fn fold(h: impl Iterator<Item = f64>, len: usize) -> Vec<f32> {
     let mut ring = vec![0.0f64; len];
-    for (k, v) in h.iter().enumerate().skip(first) {
-        ring[(k - first) % len] += v;
+    for (k, v) in h.enumerate() {
+        ring[k % len] += v;
     }
     let peak = ring.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let keep = ring
@@ -49,89 +129,138 @@ fn fold(h: &[f64], first: usize, len: usize) -> Vec<f32> {
     ring[..keep].iter().map(|&v| v as f32).collect()
 }
 
-/// One damped cosine of the fit as a second-order recursion, causal and anticausal.
-///
-/// Two second-order sections rather than one fourth-order recursion: with poles near 1 (wide
-/// Gaussians) the fourth-order coefficients lose the response to f32 rounding (0.05 of the peak at
-/// sigma 50), the sections keep it (1e-5).
+/// A Gaussian by the all-pole cascade.
 #[derive(Debug, Clone)]
-struct Section {
-    /// Causal: y[n] = b0 x[n] + b1 x[n-1] + m1 y[n-1] + m2 y[n-2].
-    b: [f32; 2],
-    /// Anticausal: y[n] = g1 x[n+1] + g2 x[n+2] + m1 y[n+1] + m2 y[n+2].
-    g: [f32; 2],
-    /// The feedback, m = -e for the denominator 1 + e1 z^-1 + e2 z^-2.
-    m: [f32; 2],
-    /// Circular border: the causal and anticausal responses folded onto the ring, to start
-    /// the recursions in the periodic steady state.
-    periodic: Option<(Vec<f32>, Vec<f32>)>,
+struct Cascade {
+    a: [[f32; 2]; 3],
+    /// The output scale: the kernel sums to 1, or peaks at 1.
+    gain: f32,
+    /// Zero border: the backward sections' start `[t_j[len], t_j[len+1]]` (rows) from the
+    /// forward sections' last state `[s_j[len-1], s_j[len-2]]` (columns).
+    tail: [[f32; 6]; 6],
+    /// Circular border: per section, its response to an impulse folded onto the ring.
+    periodic: Option<[Vec<f32>; 3]>,
+}
+
+impl Cascade {
+    fn new(sigma: f32, normalized: bool, len: usize, border: Border) -> Self {
+        let sigma = f64::from(sigma);
+        let a = sections(sigma);
+        // the slowest pole decays as e^(-1.18 k / sigma): 30 sigma is far below f32
+        let reach = (30.0 * sigma).ceil() as usize + 32;
+        let impulse = |k: usize| if k == 0 { 1.0 } else { 0.0 };
+        let h = run_sections(&a, &mut [[0.0; 2]; 3], (0..reach).map(impulse));
+        let (sum, energy) = h
+            .iter()
+            .fold((0.0, 0.0), |(s, e), v| (s + v[2], e + v[2] * v[2]));
+        // the kernel h * reversed(h) sums to (sum h)^2 and peaks at sum h^2
+        let gain = if normalized {
+            1.0 / (sum * sum)
+        } else {
+            1.0 / energy
+        } as f32;
+        let mut tail = [[0.0f32; 6]; 6];
+        for col in 0..6 {
+            let mut state = [[0.0; 2]; 3];
+            state[col / 2][col % 2] = 1.0;
+            // the forward filter ringing on past the edge, then the backward one over that
+            // ringing from far out (at rest) back to the edge
+            let ringing: Vec<f64> = run_sections(&a, &mut state, (0..reach).map(|_| 0.0))
+                .iter()
+                .map(|v| v[2])
+                .collect();
+            let back = run_sections(&a, &mut [[0.0; 2]; 3], ringing.iter().rev().copied());
+            let (at_len, after) = (back[reach - 1], back[reach - 2]);
+            for j in 0..3 {
+                tail[2 * j][col] = at_len[j] as f32;
+                tail[2 * j + 1][col] = after[j] as f32;
+            }
+        }
+        let periodic = (border == Border::Circular)
+            .then(|| std::array::from_fn(|j| fold(h.iter().map(|v| v[j]), len)));
+        Self {
+            a,
+            gain,
+            tail,
+            periodic,
+        }
+    }
 }
 
 /// One Gaussian along lines of one length.
 #[derive(Debug, Clone)]
 pub(super) struct LineFilter {
     len: usize,
-    sections: [Section; 2],
+    kind: Kind,
+}
+
+#[derive(Debug, Clone)]
+enum Kind {
+    Recursive(Box<Cascade>),
+    /// Outside [`RECURSIVE_SIGMAS`]: the sampled taps, folded onto the line (circular) or cut
+    /// at it (zero), `taps[k]` weighing the cell `k - radius` away.
+    Taps {
+        taps: Vec<f32>,
+        radius: usize,
+        circular: bool,
+    },
 }
 
 impl LineFilter {
-    /// The filter of a Gaussian of width `sigma` (normalised to sum 1, or peak 1) along lines
-    /// of `len` cells.
-    pub(super) fn new(sigma: f32, normalized: bool, len: usize, border: Border) -> Self {
-        let sigma = f64::from(sigma);
-        // The responses decay as e^(-1.67 k / sigma): 40 sigma is far below f32.
-        let reach = (40.0 * sigma).ceil() as usize + 8;
-        let terms: Vec<Vec<f64>> = FIT
-            .iter()
-            .map(|&(a, c, w, b)| {
-                (0..reach)
-                    .map(|k| {
-                        let x = k as f64 / sigma;
-                        (-b * x).exp() * (a * (w * x).cos() + c * (w * x).sin())
-                    })
-                    .collect()
-            })
-            .collect();
-        let at = |k: usize| terms[0][k] + terms[1][k];
-        let scale = if normalized {
-            1.0 / (at(0) + 2.0 * (1..reach).map(at).sum::<f64>())
+    /// The filter of the Gaussian `t` (normalised to sum 1, or peak 1 per axis, as its taps)
+    /// along lines of `len` cells.
+    pub(super) fn new(t: &Taps, normalized: bool, len: usize, border: Border) -> Self {
+        let (lo, hi) = RECURSIVE_SIGMAS;
+        let kind = if (lo..=hi).contains(&t.sigma) {
+            Kind::Recursive(Box::new(Cascade::new(t.sigma, normalized, len, border)))
+        } else if border == Border::Circular {
+            // every image of the kernel on the ring: at most `len` taps per cell
+            let radius = (len - 1) / 2;
+            let mut taps = vec![0.0f32; len];
+            for (k, &w) in t.taps.iter().enumerate() {
+                let d = k as isize - t.radius as isize + radius as isize;
+                taps[d.rem_euclid(len as isize) as usize] += w;
+            }
+            Kind::Taps {
+                taps,
+                radius,
+                circular: true,
+            }
         } else {
-            1.0 / at(0)
-        };
-        let section = |j: usize| {
-            let (_, _, w, b) = FIT[j];
-            let r = (-b / sigma).exp();
-            let (e1, e2) = (-2.0 * r * (w / sigma).cos(), r * r);
-            let h: Vec<f64> = terms[j].iter().map(|v| v * scale).collect();
-            Section {
-                b: [h[0] as f32, (h[1] + e1 * h[0]) as f32],
-                g: [h[1] as f32, (h[2] + e1 * h[1]) as f32],
-                m: [-e1 as f32, -e2 as f32],
-                periodic: (border == Border::Circular)
-                    .then(|| (fold(&h, 0, len), fold(&h, 1, len))),
+            // nothing beyond `len - 1` cells away lands on the line
+            let radius = t.radius.min(len - 1);
+            Kind::Taps {
+                taps: t.taps[t.radius - radius..=t.radius + radius].to_vec(),
+                radius,
+                circular: false,
             }
         };
-        Self {
-            len,
-            sections: [section(0), section(1)],
-        }
+        Self { len, kind }
+    }
+}
+
+/// Vector operations per cell of one pass of the Gaussian `t` along `len`-cell lines (for
+/// choosing a method): a recursion's 13, or one per tap.
+pub(super) fn ops_per_cell(t: &Taps, len: usize) -> usize {
+    let (lo, hi) = RECURSIVE_SIGMAS;
+    if (lo..=hi).contains(&t.sigma) {
+        13
+    } else {
+        t.taps.len().min(len)
     }
 }
 
 /// Working memory of the passes, sized for the largest line set of a field.
 #[derive(Debug, Clone)]
 pub(super) struct PassBuffers {
-    /// The causal output (both sections summed).
-    causal: Vec<f32>,
-    /// The recursions' initial states, causal then anticausal: per section two rows.
-    state: Vec<f32>,
+    /// The forward filter's output.
+    forward: Vec<f32>,
 }
 
 impl PassBuffers {
     pub(super) fn new(len: usize, lanes: usize) -> Self {
         Self {
-            causal: vec![0.0; len * lanes],
-            state: vec![0.0; 8 * lanes],
+            forward: vec![0.0; len * lanes],
         }
     }
 }
@@ -140,10 +269,11 @@ impl PassBuffers {
 /// `n * lanes + l`; `lanes` is 1 or a multiple of 8); `accumulate` adds to `dst` instead of
 /// overwriting it.
 ///
-/// The lanes go through in blocks of 8 (one AVX register) with the recursions' states in
-/// registers; the code is a macro so that every multiply-add sits in this function, compiled
-/// per target (a fused multiply-add only where the CPU has one: elsewhere `mul_add` would be a
-/// slow library call).
+/// The lanes go through in blocks of 16 or 8 with the recursions' states in registers (16 lanes
+/// keep two independent recursions in flight: one alone waits on each multiply-add's latency);
+/// the code is a macro so that every multiply-add sits in this function, compiled per target (a
+/// fused multiply-add only where the CPU has one: elsewhere `mul_add` would be a slow library
+/// call).
 #[multiversion(targets(
     "x86_64+avx512f+avx512vl+fma",
     "x86_64+avx2+fma",
@@ -172,14 +302,40 @@ pub(super) fn filter_lines(
     let len = f.len;
     let cells = len * lanes;
     let (src, dst) = (&src[..cells], &mut dst[..cells]);
-    let (causal, state) = (&mut bufs.causal[..cells], &mut bufs.state[..8 * lanes]);
-    let (causal_start, anticausal_start) = state.split_at_mut(4 * lanes);
-    start(f, src, lanes, causal_start, false);
-    start(f, src, lanes, anticausal_start, true);
-    let [s0, s1] = &f.sections;
-    let circular = s0.periodic.is_some();
-    let ([b00, b01], [g00, g01], [m01, m02]) = (s0.b, s0.g, s0.m);
-    let ([b10, b11], [g10, g11], [m11, m12]) = (s1.b, s1.g, s1.m);
+    let c = match &f.kind {
+        Kind::Recursive(c) => c,
+        Kind::Taps {
+            taps,
+            radius,
+            circular,
+        } => {
+            let line = |n: usize| n * lanes..(n + 1) * lanes;
+            for n in 0..len {
+                let out = &mut dst[line(n)];
+                if !accumulate {
+                    out.fill(0.0);
+                }
+                for (k, &w) in taps.iter().enumerate() {
+                    let at = n as isize + k as isize - *radius as isize;
+                    let at = if *circular {
+                        at.rem_euclid(len as isize) as usize
+                    } else if (0..len as isize).contains(&at) {
+                        at as usize
+                    } else {
+                        continue;
+                    };
+                    let (w, x) = (weight * w, &src[line(at)]);
+                    for (o, &x) in out.iter_mut().zip(x) {
+                        *o = mad!(w, x, *o);
+                    }
+                }
+            }
+            return;
+        }
+    };
+    let forward = &mut bufs.forward[..cells];
+    let [[a01, a02], [a11, a12], [a21, a22]] = c.a;
+    let gain = weight * c.gain;
 
     macro_rules! block {
         ($w:expr, $o:expr) => {{
@@ -188,94 +344,92 @@ pub(super) fn filter_lines(
             let at = |v: &[f32], k: usize| -> [f32; W] {
                 v[k * lanes + o..][..W].try_into().expect("W lanes")
             };
-            let x_edge = |k: usize| {
-                if circular { at(src, k % len) } else { [0.0; W] }
-            };
-            // states y[n-1], y[n-2] of sections 0 (p) and 1 (q): rows 2i+1 and 2i
-            let (mut p1, mut p2) = (at(causal_start, 1), at(causal_start, 0));
-            let (mut q1, mut q2) = (at(causal_start, 3), at(causal_start, 2));
-            let mut x1 = x_edge(len - 1);
+            // states [n-1], [n-2] of the three sections
+            let mut s = [[[0.0f32; W]; 2]; 3];
+            if let Some(rings) = &c.periodic {
+                for (j, ring) in rings.iter().enumerate() {
+                    for (m, &h) in ring.iter().enumerate() {
+                        let (x1, x2) = (at(src, len - 1 - m), at(src, (2 * len - 2 - m) % len));
+                        for l in 0..W {
+                            s[j][0][l] = mad!(h, x1[l], s[j][0][l]);
+                            s[j][1][l] = mad!(h, x2[l], s[j][1][l]);
+                        }
+                    }
+                }
+            }
+            let [[mut p1, mut p2], [mut q1, mut q2], [mut r1, mut r2]] = s;
             for n in 0..len {
-                let x0 = at(src, n);
-                let (mut p, mut q, mut sum) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
+                let x = at(src, n);
+                let (mut p, mut q, mut r) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
                 for l in 0..W {
                     // the term that waits on the previous step goes last
-                    p[l] = mad!(m01, p1[l], mad!(m02, p2[l], mad!(b01, x1[l], b00 * x0[l])));
-                    q[l] = mad!(m11, q1[l], mad!(m12, q2[l], mad!(b11, x1[l], b10 * x0[l])));
-                    sum[l] = p[l] + q[l];
+                    p[l] = mad!(a01, p1[l], mad!(a02, p2[l], x[l]));
+                    q[l] = mad!(a11, q1[l], mad!(a12, q2[l], p[l]));
+                    r[l] = mad!(a21, r1[l], mad!(a22, r2[l], q[l]));
                 }
-                (p2, p1, q2, q1, x1) = (p1, p, q1, q, x0);
-                causal[n * lanes + o..][..W].copy_from_slice(&sum);
+                (p2, p1, q2, q1, r2, r1) = (p1, p, q1, q, r1, r);
+                forward[n * lanes + o..][..W].copy_from_slice(&r);
             }
-            let (mut p1, mut p2) = (at(anticausal_start, 1), at(anticausal_start, 0));
-            let (mut q1, mut q2) = (at(anticausal_start, 3), at(anticausal_start, 2));
-            let (mut x1, mut x2) = (x_edge(len), x_edge(len + 1));
-            for n in (0..len).rev() {
-                let yc = at(causal, n);
-                let (mut p, mut q, mut v) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
-                for l in 0..W {
-                    p[l] = mad!(m01, p1[l], mad!(m02, p2[l], mad!(g01, x2[l], g00 * x1[l])));
-                    q[l] = mad!(m11, q1[l], mad!(m12, q2[l], mad!(g11, x2[l], g10 * x1[l])));
-                    v[l] = yc[l] + (p[l] + q[l]);
+            // the backward start
+            let mut t = [[[0.0f32; W]; 2]; 3];
+            if let Some(rings) = &c.periodic {
+                for (j, ring) in rings.iter().enumerate() {
+                    for (m, &h) in ring.iter().enumerate() {
+                        let (y0, y1) = (at(forward, m % len), at(forward, (m + 1) % len));
+                        for l in 0..W {
+                            t[j][0][l] = mad!(h, y0[l], t[j][0][l]);
+                            t[j][1][l] = mad!(h, y1[l], t[j][1][l]);
+                        }
+                    }
                 }
-                (p2, p1, q2, q1, x2, x1) = (p1, p, q1, q, x1, at(src, n));
+            } else {
+                let last = [p1, p2, q1, q2, r1, r2];
+                for (row, m) in c.tail.iter().enumerate() {
+                    let v = &mut t[row / 2][row % 2];
+                    for (&m, x) in m.iter().zip(&last) {
+                        for l in 0..W {
+                            v[l] = mad!(m, x[l], v[l]);
+                        }
+                    }
+                }
+            }
+            let [[mut p1, mut p2], [mut q1, mut q2], [mut r1, mut r2]] = t;
+            for n in (0..len).rev() {
+                let y = at(forward, n);
+                let (mut p, mut q, mut r) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
+                for l in 0..W {
+                    p[l] = mad!(a01, p1[l], mad!(a02, p2[l], y[l]));
+                    q[l] = mad!(a11, q1[l], mad!(a12, q2[l], p[l]));
+                    r[l] = mad!(a21, r1[l], mad!(a22, r2[l], q[l]));
+                }
+                (p2, p1, q2, q1, r2, r1) = (p1, p, q1, q, r1, r);
                 let out: &mut [f32; W] = (&mut dst[n * lanes + o..][..W])
                     .try_into()
                     .expect("W lanes");
                 if accumulate {
                     for l in 0..W {
-                        out[l] = mad!(weight, v[l], out[l]);
+                        out[l] = mad!(gain, r[l], out[l]);
                     }
                 } else {
                     for l in 0..W {
-                        out[l] = weight * v[l];
+                        out[l] = gain * r[l];
                     }
                 }
             }
         }};
     }
     if lanes.is_multiple_of(8) {
-        for o in (0..lanes).step_by(8) {
+        let mut o = 0;
+        while o + 16 <= lanes {
+            block!(16, o);
+            o += 16;
+        }
+        if o < lanes {
             block!(8, o);
         }
     } else {
         for o in 0..lanes {
             block!(1, o);
-        }
-    }
-}
-
-/// The initial states: rest, or the periodic steady state y[-1], y[-2] (causal) and y[len],
-/// y[len + 1] (anticausal), from the folded responses against the wrapped input.
-#[multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
-fn start(f: &LineFilter, src: &[f32], lanes: usize, state: &mut [f32], anticausal: bool) {
-    let len = f.len;
-    let line = |k: usize| k * lanes..(k + 1) * lanes;
-    let wrap = |k: isize| k.rem_euclid(len as isize) as usize;
-    state.fill(0.0);
-    for (i, s) in f.sections.iter().enumerate() {
-        let Some((causal_ring, anticausal_ring)) = &s.periodic else {
-            continue;
-        };
-        for back in 0..2 {
-            // y[n-1] sits in row 1 at the first step, y[n-2] in row 0
-            let dst = &mut state[line(2 * i + 1 - back)][..lanes];
-            let ring = if anticausal {
-                anticausal_ring
-            } else {
-                causal_ring
-            };
-            for (m, &w) in ring.iter().enumerate() {
-                let k = if anticausal {
-                    wrap((len + back + 1 + m) as isize)
-                } else {
-                    wrap(-1 - back as isize - m as isize)
-                };
-                let x = &src[line(k)][..lanes];
-                for l in 0..lanes {
-                    dst[l] += w * x[l];
-                }
-            }
         }
     }
 }
@@ -413,8 +567,8 @@ impl RecursiveConv {
                 .map(|t| {
                     (
                         t.weight,
-                        LineFilter::new(t.sigma, normalized, cols, border),
-                        two_d.then(|| LineFilter::new(t.sigma, normalized, rows, border)),
+                        LineFilter::new(t, normalized, cols, border),
+                        two_d.then(|| LineFilter::new(t, normalized, rows, border)),
                     )
                 })
                 .collect(),
@@ -480,35 +634,71 @@ mod tests {
         (-d * d / (2.0 * sigma * sigma)).exp()
     }
 
+    /// The filter of a Gaussian of width `sigma`, peak 1 or sum 1.
+    fn filter(sigma: f32, normalized: bool, len: usize, border: Border) -> LineFilter {
+        let k = super::super::KernelParams {
+            normalized,
+            ..Default::default()
+        };
+        let g = super::super::Gaussian {
+            amplitude: 1.0,
+            sigma,
+        };
+        let t = super::super::taps(g, 1.0, &k).expect("a Gaussian");
+        LineFilter::new(&t, normalized, len, border)
+    }
+
+    /// Worst difference between the response to a centred impulse and the sampled Gaussian
+    /// (peak 1), and the sum of the normalised response.
+    fn errors(sigma: f32) -> (f64, f32) {
+        let len = (12.0 * sigma) as usize + 20;
+        let at = len / 2;
+        let y = impulse_response(&filter(sigma, false, len, Border::Zero), at);
+        let worst = y
+            .iter()
+            .enumerate()
+            .map(|(n, &v)| (f64::from(v) - gaussian(n as f64 - at as f64, sigma.into())).abs())
+            .fold(0.0, f64::max);
+        let y = impulse_response(&filter(sigma, true, len, Border::Zero), at);
+        (worst, y.iter().sum())
+    }
+
     #[test]
-    fn the_recursion_follows_the_sampled_gaussian() {
-        for sigma in [0.7f32, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0] {
-            let len = (12.0 * sigma) as usize + 20;
-            let at = len / 2;
-            // peak 1: compare with the Gaussian itself
-            let y = impulse_response(&LineFilter::new(sigma, false, len, Border::Zero), at);
-            let worst = y
-                .iter()
-                .enumerate()
-                .map(|(n, &v)| (f64::from(v) - gaussian(n as f64 - at as f64, sigma.into())).abs())
-                .fold(0.0, f64::max);
-            // the fit's 1.7e-4, doubled where the peak is scaled to exactly 1
+    fn the_recursion_follows_the_sampled_gaussian_at_every_width() {
+        // every 2% from 3 to 100 cells: grid points of the fit and the widths between them
+        let mut sigma = 3.0f32;
+        while sigma <= 100.0 {
+            let (worst, sum) = errors(sigma);
+            // the fit's 1.4e-4 (2.4e-4 at 3 cells), the interpolation's and f32's rounding
             assert!(
                 worst < 4e-4,
                 "sigma {sigma}: worst error {worst} of the peak"
             );
-            // normalised: sums to 1
-            let y = impulse_response(&LineFilter::new(sigma, true, len, Border::Zero), at);
-            let sum: f32 = y.iter().sum();
             // f32 rounding over the recursion grows with the width: 1e-4 at sigma 100
+            // f32 rounding over the recursion, and the kernel's tails beyond the line
             assert!((sum - 1.0).abs() < 3e-4, "sigma {sigma}: sum {sum}");
+            sigma *= 1.02;
+        }
+    }
+
+    #[test]
+    fn narrow_and_very_wide_gaussians_use_their_exact_taps() {
+        for sigma in [0.5f32, 1.0, 2.9, 101.0, 300.0] {
+            assert!(matches!(
+                filter(sigma, true, 50, Border::Zero).kind,
+                Kind::Taps { .. }
+            ));
+            let (worst, sum) = errors(sigma);
+            // the taps are the sampled Gaussian, cut at 5 sigma (e^-12.5 = 3.7e-6)
+            assert!(worst < 5e-6, "sigma {sigma}: worst error {worst}");
+            assert!((sum - 1.0).abs() < 1e-5, "sigma {sigma}: sum {sum}");
         }
     }
 
     #[test]
     fn a_circular_border_wraps_the_response_around() {
         let (len, sigma) = (40usize, 6.0f32);
-        let f = LineFilter::new(sigma, false, len, Border::Circular);
+        let f = filter(sigma, false, len, Border::Circular);
         for at in [0, 3, 20, 39] {
             let y = impulse_response(&f, at);
             for (n, &v) in y.iter().enumerate() {
@@ -526,7 +716,7 @@ mod tests {
 
     #[test]
     fn a_zero_border_loses_what_falls_off_the_edge() {
-        let f = LineFilter::new(4.0, true, 30, Border::Zero);
+        let f = filter(4.0, true, 30, Border::Zero);
         let y = impulse_response(&f, 0);
         let sum: f32 = y.iter().sum();
         // half the Gaussian and the centre cell stay on the line
