@@ -445,7 +445,9 @@ impl NeuralField {
     }
 }
 
-/// `out = f(u)` for every cell (compiled per SIMD level; the same bits on each).
+/// `out = f(u)` for every cell (compiled per SIMD level; the same bits on each). A reciprocal
+/// estimate instead of the division was tried: no faster (the exp's multiply-adds bound it),
+/// and its bits differ between CPUs.
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
 fn sigmoid_all(beta: f32, u: &[f32], out: &mut [f32]) {
     for (o, &u) in out.iter_mut().zip(u) {
@@ -616,6 +618,19 @@ mod tests {
             .zip(b)
             .map(|(x, y)| (x - y).abs())
             .fold(0.0, f32::max)
+    }
+
+    #[test]
+    fn the_vector_sigmoid_follows_the_scalar_one() {
+        let u: Vec<f32> = (0..20_003).map(|i| -50.0 + i as f32 * 0.005).collect();
+        let mut out = vec![0.0; u.len()];
+        sigmoid_all(4.0, &u, &mut out);
+        for (&u, &f) in u.iter().zip(&out) {
+            let exact = 1.0 / (1.0 + (-4.0 * f64::from(u)).exp());
+            let err = (f64::from(f) - exact).abs();
+            // relative, down to where f32 (and the clamped exp) ends
+            assert!(err <= 1e-6 * exact + 1e-30, "f({u}) = {f}, not {exact}");
+        }
     }
 
     #[test]

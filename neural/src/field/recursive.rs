@@ -239,6 +239,16 @@ impl LineFilter {
     }
 }
 
+impl LineFilter {
+    /// What [`Output::Unscaled`] leaves out.
+    pub(super) fn scale(&self) -> f32 {
+        match &self.kind {
+            Kind::Recursive(c) => c.gain,
+            Kind::Taps { .. } => 1.0,
+        }
+    }
+}
+
 /// Vector operations per cell of one pass of the Gaussian `t` along `len`-cell lines (for
 /// choosing a method): a recursion's 13, or one per tap.
 pub(super) fn ops_per_cell(t: &Taps, len: usize) -> usize {
@@ -265,9 +275,19 @@ impl PassBuffers {
     }
 }
 
-/// `dst (+)= weight * (g * src)` along `f.len`-cell lines in `lanes` lanes (`(n, l)` at
-/// `n * lanes + l`; `lanes` is 1 or a multiple of 8); `accumulate` adds to `dst` instead of
-/// overwriting it.
+/// What a pass does with the filtered lines `g * src`.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Output {
+    /// `dst = w (g * src)`.
+    Set(f32),
+    /// `dst += w (g * src)`.
+    Add(f32),
+    /// `dst = (g * src) / f.scale()`: saves a multiply when another pass scales anyway.
+    Unscaled,
+}
+
+/// The filtered lines `g * src` along `f.len`-cell lines in `lanes` lanes (`(n, l)` at
+/// `n * lanes + l`; `lanes` is 1 or a multiple of 8) into `dst`, as `output` says.
 ///
 /// The lanes go through in blocks of 16 or 8 with the recursions' states in registers (16 lanes
 /// keep two independent recursions in flight: one alone waits on each multiply-add's latency);
@@ -286,8 +306,7 @@ pub(super) fn filter_lines(
     lanes: usize,
     bufs: &mut PassBuffers,
     dst: &mut [f32],
-    weight: f32,
-    accumulate: bool,
+    output: Output,
 ) {
     const FMA: bool = multiversion::target::target_cfg_f!(target_feature = "fma");
     macro_rules! mad {
@@ -309,6 +328,11 @@ pub(super) fn filter_lines(
             radius,
             circular,
         } => {
+            let (weight, accumulate) = match output {
+                Output::Set(w) => (w, false),
+                Output::Add(w) => (w, true),
+                Output::Unscaled => (1.0, false),
+            };
             let line = |n: usize| n * lanes..(n + 1) * lanes;
             for n in 0..len {
                 let out = &mut dst[line(n)];
@@ -335,7 +359,11 @@ pub(super) fn filter_lines(
     };
     let forward = &mut bufs.forward[..cells];
     let [[a01, a02], [a11, a12], [a21, a22]] = c.a;
-    let gain = weight * c.gain;
+    let (gain, accumulate, unscaled) = match output {
+        Output::Set(w) => (w * c.gain, false, false),
+        Output::Add(w) => (w * c.gain, true, false),
+        Output::Unscaled => (1.0, false, true),
+    };
 
     macro_rules! block {
         ($w:expr, $o:expr) => {{
@@ -410,6 +438,8 @@ pub(super) fn filter_lines(
                     for l in 0..W {
                         out[l] = mad!(gain, r[l], out[l]);
                     }
+                } else if unscaled {
+                    *out = r;
                 } else {
                     for l in 0..W {
                         out[l] = gain * r[l];
@@ -434,8 +464,10 @@ pub(super) fn filter_lines(
     }
 }
 
-/// `dst[c * dst_stride + r] = src[r * src_stride + c]` for a `rows` x `cols` block, in 8 x 8
-/// tiles read a row at a time and written a column at a time, so both stay in L1.
+/// `dst[c * dst_stride + r] = src[r * src_stride + c]` for a `rows` x `cols` block, in whole
+/// 8 x 8 tiles: `dst` holds `padded(cols)` lines of `dst_stride >= padded(rows)` cells, and its
+/// cells beyond the block are written 0. Tiles are read a row at a time and written a column at
+/// a time, so both stay in L1.
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
 pub(super) fn transpose(
     src: &[f32],
@@ -446,74 +478,81 @@ pub(super) fn transpose(
     dst_stride: usize,
 ) {
     const T: usize = 8;
+    let mut pad = [[0.0f32; T]; T];
     for r0 in (0..rows).step_by(T) {
-        let r1 = (r0 + T).min(rows);
         for c0 in (0..cols).step_by(T) {
-            let c1 = (c0 + T).min(cols);
-            if r1 - r0 == T && c1 - c0 == T {
-                let tile: [[f32; T]; T] = std::array::from_fn(|i| {
-                    src[(r0 + i) * src_stride + c0..][..T]
-                        .try_into()
-                        .expect("a tile row")
-                });
-                // with AVX in registers: unpack, shuffle, swap halves (24 shuffles for 64
-                // values); else element by element
-                let transposed: [[f32; T]; T] = multiversion::target::match_target! {
-                    "x86_64+avx" => {
-                    use std::arch::x86_64::{
-                        __m256, _mm256_permute2f128_ps, _mm256_shuffle_ps, _mm256_unpackhi_ps,
-                        _mm256_unpacklo_ps,
-                    };
-                    let r: [__m256; 8] = tile.map(bytemuck::cast);
-                    // SAFETY: this arm is compiled only into the clone that multiversion
-                    // dispatches to after detecting AVX at run time; the intrinsics touch
-                    // registers only.
-                    let c = unsafe {
-                        // pairs of rows interleaved, then pairs of pairs, then halves swapped
-                        let t = [
-                            _mm256_unpacklo_ps(r[0], r[1]),
-                            _mm256_unpackhi_ps(r[0], r[1]),
-                            _mm256_unpacklo_ps(r[2], r[3]),
-                            _mm256_unpackhi_ps(r[2], r[3]),
-                            _mm256_unpacklo_ps(r[4], r[5]),
-                            _mm256_unpackhi_ps(r[4], r[5]),
-                            _mm256_unpacklo_ps(r[6], r[7]),
-                            _mm256_unpackhi_ps(r[6], r[7]),
-                        ];
-                        let u = [
-                            _mm256_shuffle_ps::<0x44>(t[0], t[2]),
-                            _mm256_shuffle_ps::<0xEE>(t[0], t[2]),
-                            _mm256_shuffle_ps::<0x44>(t[1], t[3]),
-                            _mm256_shuffle_ps::<0xEE>(t[1], t[3]),
-                            _mm256_shuffle_ps::<0x44>(t[4], t[6]),
-                            _mm256_shuffle_ps::<0xEE>(t[4], t[6]),
-                            _mm256_shuffle_ps::<0x44>(t[5], t[7]),
-                            _mm256_shuffle_ps::<0xEE>(t[5], t[7]),
-                        ];
-                        [
-                            _mm256_permute2f128_ps::<0x20>(u[0], u[4]),
-                            _mm256_permute2f128_ps::<0x20>(u[1], u[5]),
-                            _mm256_permute2f128_ps::<0x20>(u[2], u[6]),
-                            _mm256_permute2f128_ps::<0x20>(u[3], u[7]),
-                            _mm256_permute2f128_ps::<0x31>(u[0], u[4]),
-                            _mm256_permute2f128_ps::<0x31>(u[1], u[5]),
-                            _mm256_permute2f128_ps::<0x31>(u[2], u[6]),
-                            _mm256_permute2f128_ps::<0x31>(u[3], u[7]),
-                        ]
-                    };
-                    c.map(bytemuck::cast)
-                    }
-                    _ => std::array::from_fn(|j| std::array::from_fn(|i| tile[i][j])),
-                };
-                for (j, col) in transposed.iter().enumerate() {
-                    dst[(c0 + j) * dst_stride + r0..][..T].copy_from_slice(col);
-                }
+            // A whole tile is read in place, through one slice (few live pointers, one bounds
+            // check per row); an edge tile is copied, padded with zeros.
+            let whole = r0 + T <= rows && c0 + T <= cols;
+            let tile: [&[f32; T]; T] = if whole {
+                let block = &src[r0 * src_stride + c0..][..(T - 1) * src_stride + T];
+                std::array::from_fn(|i| block[i * src_stride..][..T].try_into().expect("a row"))
             } else {
-                for r in r0..r1 {
-                    for c in c0..c1 {
-                        dst[c * dst_stride + r] = src[r * src_stride + c];
+                for (i, p) in pad.iter_mut().enumerate() {
+                    p.fill(0.0);
+                    if r0 + i < rows {
+                        let row = &src[(r0 + i) * src_stride..][..cols];
+                        let rest = &row[c0..(c0 + T).min(cols)];
+                        p[..rest.len()].copy_from_slice(rest);
                     }
                 }
+                std::array::from_fn(|i| &pad[i])
+            };
+            // With AVX: rows i and i + 4 paired by halves as they load (inserts, not
+            // cross-lane shuffles), then two in-lane 4 x 4 transposes (LLVM picks the
+            // shuffles: 16 for 64 values instead of 24; the shuffle port is the bottleneck),
+            // else element by element.
+            let transposed: [[f32; T]; T] = multiversion::target::match_target! {
+                "x86_64+avx" => {
+                use std::arch::x86_64::{
+                    __m128, __m256, _mm256_blend_ps, _mm256_castps128_ps256,
+                    _mm256_insertf128_ps, _mm256_shuffle_ps, _mm256_unpackhi_ps,
+                    _mm256_unpacklo_ps,
+                };
+                let half = |i: usize, h: usize| -> __m128 {
+                    let q: [f32; 4] = tile[i][4 * h..4 * h + 4].try_into().expect("a half");
+                    bytemuck::cast(q)
+                };
+                // (macros, not closures: a closure would not inherit the clone's target
+                // features, and each intrinsic would become a call)
+                macro_rules! pair {
+                    ($i:expr, $h:expr) => {
+                        _mm256_insertf128_ps::<1>(
+                            _mm256_castps128_ps256(half($i, $h)),
+                            half($i + 4, $h),
+                        )
+                    };
+                }
+                // four rows (each the half of rows i and i + 4) to four columns
+                macro_rules! four {
+                    ($h:expr) => {{
+                        let (a, b, c, d) = (pair!(0, $h), pair!(1, $h), pair!(2, $h), pair!(3, $h));
+                        let (t0, t1) = (_mm256_unpacklo_ps(a, b), _mm256_unpackhi_ps(a, b));
+                        let (t2, t3) = (_mm256_unpacklo_ps(c, d), _mm256_unpackhi_ps(c, d));
+                        let v = _mm256_shuffle_ps::<0x4E>(t0, t2);
+                        let w = _mm256_shuffle_ps::<0x4E>(t1, t3);
+                        [
+                            _mm256_blend_ps::<0xCC>(t0, v),
+                            _mm256_blend_ps::<0xCC>(v, t2),
+                            _mm256_blend_ps::<0xCC>(t1, w),
+                            _mm256_blend_ps::<0xCC>(w, t3),
+                        ]
+                    }};
+                }
+                // SAFETY: this arm is compiled only into the clone that multiversion
+                // dispatches to after detecting AVX at run time; the intrinsics touch
+                // registers only.
+                let c: [__m256; 8] = unsafe {
+                    let (lo, hi) = (four!(0), four!(1));
+                    [lo[0], lo[1], lo[2], lo[3], hi[0], hi[1], hi[2], hi[3]]
+                };
+                c.map(bytemuck::cast)
+                }
+                _ => std::array::from_fn(|j| std::array::from_fn(|i| tile[i][j])),
+            };
+            let out = &mut dst[c0 * dst_stride + r0..][..(T - 1) * dst_stride + T];
+            for (j, col) in transposed.iter().enumerate() {
+                out[j * dst_stride..][..T].copy_from_slice(col);
             }
         }
     }
@@ -589,7 +628,12 @@ impl RecursiveConv {
         }
         if rows == 1 {
             for (i, (w, fx, _)) in self.components.iter().enumerate() {
-                filter_lines(fx, input, 1, &mut self.bufs, out, *w, i > 0);
+                let output = if i > 0 {
+                    Output::Add(*w)
+                } else {
+                    Output::Set(*w)
+                };
+                filter_lines(fx, input, 1, &mut self.bufs, out, output);
             }
             return;
         }
@@ -603,12 +647,18 @@ impl RecursiveConv {
                 rp,
                 &mut self.bufs,
                 &mut self.pass_t,
-                1.0,
-                false,
+                Output::Unscaled,
             );
             transpose(&self.pass_t, rp, cp, rp, &mut self.pass, cp);
             let fy = fy.as_ref().expect("2-D fields have a y filter");
-            filter_lines(fy, &self.pass, cp, &mut self.bufs, &mut self.sum, *w, i > 0);
+            // the x pass's scale goes with the weight
+            let w = *w * fx.scale();
+            let output = if i > 0 {
+                Output::Add(w)
+            } else {
+                Output::Set(w)
+            };
+            filter_lines(fy, &self.pass, cp, &mut self.bufs, &mut self.sum, output);
         }
         for (o, s) in out.chunks_exact_mut(cols).zip(self.sum.chunks_exact(cp)) {
             o.copy_from_slice(&s[..cols]);
@@ -626,7 +676,7 @@ mod tests {
         x[at] = 1.0;
         let mut y = vec![0.0; f.len];
         let mut bufs = PassBuffers::new(f.len, 1);
-        filter_lines(f, &x, 1, &mut bufs, &mut y, 1.0, false);
+        filter_lines(f, &x, 1, &mut bufs, &mut y, Output::Set(1.0));
         y
     }
 
@@ -728,11 +778,17 @@ mod tests {
     fn transpose_swaps_rows_and_columns() {
         let (rows, cols) = (19, 37);
         let src: Vec<f32> = (0..rows * cols).map(|i| i as f32).collect();
-        let mut t = vec![0.0; rows * cols];
-        transpose(&src, cols, rows, cols, &mut t, rows);
-        for r in 0..rows {
-            for c in 0..cols {
-                assert_eq!(t[c * rows + r], src[r * cols + c]);
+        let (rp, cp) = (padded(rows), padded(cols));
+        let mut t = vec![f32::NAN; rp * cp];
+        transpose(&src, cols, rows, cols, &mut t, rp);
+        for c in 0..cp {
+            for r in 0..rp {
+                let expected = if r < rows && c < cols {
+                    src[r * cols + c]
+                } else {
+                    0.0
+                };
+                assert_eq!(t[c * rp + r], expected, "row {r}, column {c}");
             }
         }
     }
