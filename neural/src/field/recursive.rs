@@ -210,8 +210,7 @@ impl LineFilter {
     /// The filter of the Gaussian `t` (normalised to sum 1, or peak 1 per axis, as its taps)
     /// along lines of `len` cells.
     pub(super) fn new(t: &Taps, normalized: bool, len: usize, border: Border) -> Self {
-        let (lo, hi) = RECURSIVE_SIGMAS;
-        let kind = if (lo..=hi).contains(&t.sigma) {
+        let kind = if by_recursion(t.sigma) {
             Kind::Recursive(Box::new(Cascade::new(t.sigma, normalized, len, border)))
         } else if border == Border::Circular {
             // every image of the kernel on the ring: at most `len` taps per cell
@@ -237,9 +236,7 @@ impl LineFilter {
         };
         Self { len, kind }
     }
-}
 
-impl LineFilter {
     /// What [`Output::Unscaled`] leaves out.
     pub(super) fn scale(&self) -> f32 {
         match &self.kind {
@@ -249,11 +246,15 @@ impl LineFilter {
     }
 }
 
+/// Whether a Gaussian of width `sigma` is done by recursion (else by its taps).
+fn by_recursion(sigma: f32) -> bool {
+    (RECURSIVE_SIGMAS.0..=RECURSIVE_SIGMAS.1).contains(&sigma)
+}
+
 /// Vector operations per cell of one pass of the Gaussian `t` along `len`-cell lines (for
 /// choosing a method): a recursion's 13, or one per tap.
 pub(super) fn ops_per_cell(t: &Taps, len: usize) -> usize {
-    let (lo, hi) = RECURSIVE_SIGMAS;
-    if (lo..=hi).contains(&t.sigma) {
+    if by_recursion(t.sigma) {
         13
     } else {
         t.taps.len().min(len)
@@ -372,44 +373,54 @@ pub(super) fn filter_lines(
             let at = |v: &[f32], k: usize| -> [f32; W] {
                 v[k * lanes + o..][..W].try_into().expect("W lanes")
             };
-            // states [n-1], [n-2] of the three sections
-            let mut s = [[[0.0f32; W]; 2]; 3];
-            if let Some(rings) = &c.periodic {
-                for (j, ring) in rings.iter().enumerate() {
-                    for (m, &h) in ring.iter().enumerate() {
-                        let (x1, x2) = (at(src, len - 1 - m), at(src, (2 * len - 2 - m) % len));
-                        for l in 0..W {
-                            s[j][0][l] = mad!(h, x1[l], s[j][0][l]);
-                            s[j][1][l] = mad!(h, x2[l], s[j][1][l]);
+            // the sections' states at two steps, in the periodic steady state: per section
+            // its folded response against `$v` at the cells `$a(m)` and `$b(m)`
+            macro_rules! periodic {
+                ($rings:expr, $v:expr, $a:expr, $b:expr) => {{
+                    let mut s = [[[0.0f32; W]; 2]; 3];
+                    for (j, ring) in $rings.iter().enumerate() {
+                        for (m, &h) in ring.iter().enumerate() {
+                            let (v0, v1) = (at($v, $a(m)), at($v, $b(m)));
+                            for l in 0..W {
+                                s[j][0][l] = mad!(h, v0[l], s[j][0][l]);
+                                s[j][1][l] = mad!(h, v1[l], s[j][1][l]);
+                            }
                         }
                     }
-                }
+                    s
+                }};
             }
-            let [[mut p1, mut p2], [mut q1, mut q2], [mut r1, mut r2]] = s;
-            for n in 0..len {
-                let x = at(src, n);
-                let (mut p, mut q, mut r) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
-                for l in 0..W {
-                    // the term that waits on the previous step goes last
-                    p[l] = mad!(a01, p1[l], mad!(a02, p2[l], x[l]));
-                    q[l] = mad!(a11, q1[l], mad!(a12, q2[l], p[l]));
-                    r[l] = mad!(a21, r1[l], mad!(a22, r2[l], q[l]));
+            // states [n-1], [n-2] of the three sections
+            let s = match &c.periodic {
+                Some(rings) => {
+                    periodic!(rings, src, |m| len - 1 - m, |m| (2 * len - 2 - m) % len)
                 }
-                (p2, p1, q2, q1, r2, r1) = (p1, p, q1, q, r1, r);
+                None => [[[0.0f32; W]; 2]; 3],
+            };
+            let [[mut p1, mut p2], [mut q1, mut q2], [mut r1, mut r2]] = s;
+            // one step of the three sections on `$x`, the last section's output
+            macro_rules! sections {
+                ($x:expr) => {{
+                    let x = $x;
+                    let (mut p, mut q, mut r) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
+                    for l in 0..W {
+                        // the term that waits on the previous step goes last
+                        p[l] = mad!(a01, p1[l], mad!(a02, p2[l], x[l]));
+                        q[l] = mad!(a11, q1[l], mad!(a12, q2[l], p[l]));
+                        r[l] = mad!(a21, r1[l], mad!(a22, r2[l], q[l]));
+                    }
+                    (p2, p1, q2, q1, r2, r1) = (p1, p, q1, q, r1, r);
+                    r
+                }};
+            }
+            for n in 0..len {
+                let r = sections!(at(src, n));
                 forward[n * lanes + o..][..W].copy_from_slice(&r);
             }
-            // the backward start
+            // the backward start: states [n+1], [n+2]
             let mut t = [[[0.0f32; W]; 2]; 3];
             if let Some(rings) = &c.periodic {
-                for (j, ring) in rings.iter().enumerate() {
-                    for (m, &h) in ring.iter().enumerate() {
-                        let (y0, y1) = (at(forward, m % len), at(forward, (m + 1) % len));
-                        for l in 0..W {
-                            t[j][0][l] = mad!(h, y0[l], t[j][0][l]);
-                            t[j][1][l] = mad!(h, y1[l], t[j][1][l]);
-                        }
-                    }
-                }
+                t = periodic!(rings, forward, |m| m % len, |m| (m + 1) % len);
             } else {
                 let last = [p1, p2, q1, q2, r1, r2];
                 for (row, m) in c.tail.iter().enumerate() {
@@ -421,16 +432,9 @@ pub(super) fn filter_lines(
                     }
                 }
             }
-            let [[mut p1, mut p2], [mut q1, mut q2], [mut r1, mut r2]] = t;
+            [[p1, p2], [q1, q2], [r1, r2]] = t;
             for n in (0..len).rev() {
-                let y = at(forward, n);
-                let (mut p, mut q, mut r) = ([0.0f32; W], [0.0f32; W], [0.0f32; W]);
-                for l in 0..W {
-                    p[l] = mad!(a01, p1[l], mad!(a02, p2[l], y[l]));
-                    q[l] = mad!(a11, q1[l], mad!(a12, q2[l], p[l]));
-                    r[l] = mad!(a21, r1[l], mad!(a22, r2[l], q[l]));
-                }
-                (p2, p1, q2, q1, r2, r1) = (p1, p, q1, q, r1, r);
+                let r = sections!(at(forward, n));
                 let out: &mut [f32; W] = (&mut dst[n * lanes + o..][..W])
                     .try_into()
                     .expect("W lanes");
