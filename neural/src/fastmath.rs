@@ -1,27 +1,51 @@
 //! Branch-free elementary functions for the field loops, written so the compiler vectorises them.
 
-/// e^x for f32, relative error below 2e-7 on [-87, 88] (inputs outside are clamped).
-///
-/// Cody-Waite range reduction x = n ln2 + r with |r| <= ln2/2, a degree-6 polynomial for e^r,
-/// and 2^n put into the exponent bits. No branches, no table: a loop over it vectorises.
+/// `a b + c`, fused (one rounding) when `FUSED`. Fused only where the caller is compiled for a
+/// CPU with FMA: elsewhere `mul_add` is a slow library call.
+#[inline(always)]
+fn mad<const FUSED: bool>(a: f32, b: f32, c: f32) -> f32 {
+    if FUSED { a.mul_add(b, c) } else { a * b + c }
+}
+
+/// e^x for f32, relative error below 3e-7 on [-87, 88] (inputs outside are clamped).
 #[inline(always)]
 pub fn exp(x: f32) -> f32 {
+    exp_with::<false>(x)
+}
+
+/// e^x as [`exp`], with fused multiply-adds when `FUSED` (10 of its 16 operations; the bits then
+/// differ from `exp`'s by an ulp or two).
+///
+/// Cody-Waite range reduction x = n ln2 + r with |r| <= ln2/2, a degree-5 minimax polynomial
+/// for e^r, and 2^n put into the exponent bits. No branches, no table: a loop over it
+/// vectorises.
+#[inline(always)]
+pub fn exp_with<const FUSED: bool>(x: f32) -> f32 {
     const LOG2E: f32 = std::f32::consts::LOG2_E;
     const LN2_HI: f32 = 0.693_359_4;
     const LN2_LO: f32 = -2.121_944_4e-4;
+    // minimax for relative error on [-ln2/2, ln2/2] (7.5e-8 in exact arithmetic), fitted by
+    // neural/tools/fit_exp_polynomial.py
+    const C: [f32; 6] = [
+        1.000_000_1,
+        0.999_999_7,
+        0.499_988_94,
+        0.166_675_75,
+        0.041_915_383,
+        0.008_297_655,
+    ];
     let x = x.clamp(-87.0, 88.0);
     // Round to nearest by adding 1.5 * 2^23: the sum's low mantissa bits then hold n as an
     // integer, which gives 2^n by bit arithmetic alone (no libm call, no float-to-int
     // conversion: the loop vectorises).
     const ROUND: f32 = 12_582_912.0;
-    let t = x * LOG2E + ROUND;
+    let t = mad::<FUSED>(x, LOG2E, ROUND);
     let n = t - ROUND;
-    let r = x - n * LN2_HI - n * LN2_LO;
-    // Taylor coefficients of e^r up to r^6 (|r| <= 0.347: truncation error < 2e-7)
-    let p = 1.0
-        + r * (1.0
-            + r * (0.5
-                + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
+    let r = mad::<FUSED>(n, -LN2_LO, mad::<FUSED>(n, -LN2_HI, x));
+    let mut p = C[5];
+    for &c in C[..5].iter().rev() {
+        p = mad::<FUSED>(p, r, c);
+    }
     let n_bits = t.to_bits().wrapping_sub(ROUND.to_bits());
     let scale = f32::from_bits(n_bits.wrapping_add(127) << 23);
     p * scale
@@ -73,7 +97,13 @@ pub fn cos_sin_turns(x: f32) -> (f32, f32) {
 /// The field's sigmoid 1 / (1 + e^(-beta u)).
 #[inline(always)]
 pub fn sigmoid(beta: f32, u: f32) -> f32 {
-    1.0 / (1.0 + exp(-beta * u))
+    sigmoid_with::<false>(beta, u)
+}
+
+/// [`sigmoid`] on [`exp_with`].
+#[inline(always)]
+pub fn sigmoid_with<const FUSED: bool>(beta: f32, u: f32) -> f32 {
+    1.0 / (1.0 + exp_with::<FUSED>(-beta * u))
 }
 
 #[cfg(test)]
@@ -82,14 +112,20 @@ mod tests {
 
     #[test]
     fn exp_matches_the_standard_library() {
-        let mut worst = 0.0f64;
+        let (mut worst, mut worst_fused) = (0.0f64, 0.0f64);
         let mut x = -87.0f32;
         while x < 88.0 {
-            let (fast, exact) = (f64::from(exp(x)), f64::from(x).exp());
-            worst = worst.max(((fast - exact) / exact).abs());
+            let exact = f64::from(x).exp();
+            let error = |fast: f32| ((f64::from(fast) - exact) / exact).abs();
+            worst = worst.max(error(exp(x)));
+            worst_fused = worst_fused.max(error(exp_with::<true>(x)));
             x += 0.0137;
         }
-        assert!(worst < 5e-7, "worst relative error {worst}");
+        assert!(worst < 3e-7, "worst relative error {worst}");
+        assert!(
+            worst_fused < 3e-7,
+            "worst relative error, fused {worst_fused}"
+        );
     }
 
     #[test]

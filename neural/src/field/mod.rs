@@ -19,7 +19,7 @@ use multiversion::multiversion;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ParamError, check};
-use crate::fastmath::sigmoid;
+use crate::fastmath::sigmoid_with;
 use crate::noise::{self, Rng};
 use fft::{FftConv, fft_size};
 use recursive::RecursiveConv;
@@ -445,13 +445,20 @@ impl NeuralField {
     }
 }
 
-/// `out = f(u)` for every cell (compiled per SIMD level; the same bits on each). A reciprocal
-/// estimate instead of the division was tried: no faster (the exp's multiply-adds bound it),
-/// and its bits differ between CPUs.
-#[multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
+/// `out = f(u)` for every cell, compiled per SIMD level. With FMA the exp's multiply-adds are
+/// fused (fewer operations; this loop is arithmetic-bound), so its bits differ by an ulp or two
+/// between CPUs with and without FMA, as the recursive convolution's do. A reciprocal estimate
+/// instead of the division was tried: no faster, and its bits differ between CPU makers.
+#[multiversion(targets(
+    "x86_64+avx512f+avx512vl+fma",
+    "x86_64+avx2+fma",
+    "x86_64+avx",
+    "aarch64+neon"
+))]
 fn sigmoid_all(beta: f32, u: &[f32], out: &mut [f32]) {
+    const FUSED: bool = multiversion::target::target_cfg_f!(target_feature = "fma");
     for (o, &u) in out.iter_mut().zip(u) {
-        *o = sigmoid(beta, u);
+        *o = sigmoid_with::<FUSED>(beta, u);
     }
 }
 
