@@ -567,6 +567,9 @@ fn padded(n: usize) -> usize {
     n.div_ceil(8) * 8
 }
 
+/// Rows per block of the x pass: a block's transposes and filter run in L1.
+const BLOCK: usize = 16;
+
 /// The recursive convolution of one field shape.
 #[derive(Debug, Clone)]
 pub(super) struct RecursiveConv {
@@ -574,14 +577,13 @@ pub(super) struct RecursiveConv {
     cols: usize,
     /// Per Gaussian: signed weight, filter along x (rows of `cols` cells), along y.
     components: Vec<(f32, LineFilter, Option<LineFilter>)>,
-    /// The field transposed (`padded(cols)` lines of `padded(rows)` lanes) and one Gaussian's
-    /// x pass.
-    transposed: Vec<f32>,
-    pass_t: Vec<f32>,
-    /// The x pass back in rows (`padded(rows)` lines of `padded(cols)` lanes), and the sum of
-    /// the y passes. Lines and lanes beyond the field stay 0: the passes run over the field's
-    /// lines only.
-    pass: Vec<f32>,
+    /// A block of rows transposed (`padded(cols)` lines of `BLOCK` lanes), and its x pass.
+    block: Vec<f32>,
+    block_pass: Vec<f32>,
+    /// Per Gaussian its x pass back in rows (`padded(rows)` lines of `padded(cols)` lanes), and
+    /// the sum of the y passes. Lines and lanes beyond the field stay 0: the passes run over the
+    /// field's lines only.
+    passes: Vec<Vec<f32>>,
     sum: Vec<f32>,
     bufs: PassBuffers,
 }
@@ -596,8 +598,8 @@ impl RecursiveConv {
     ) -> Self {
         let two_d = rows > 1;
         // both dimensions padded, so the transposes between passes are whole 8 x 8 tiles
-        let (t_len, r_len) = if two_d {
-            (padded(cols) * padded(rows), padded(rows) * padded(cols))
+        let (block_len, pass_len) = if two_d {
+            (padded(cols) * BLOCK, padded(rows) * padded(cols))
         } else {
             (0, 0)
         };
@@ -615,10 +617,10 @@ impl RecursiveConv {
                     )
                 })
                 .collect(),
-            transposed: vec![0.0; t_len],
-            pass_t: vec![0.0; t_len],
-            pass: vec![0.0; r_len],
-            sum: vec![0.0; r_len],
+            block: vec![0.0; block_len],
+            block_pass: vec![0.0; block_len],
+            passes: vec![vec![0.0; pass_len]; components.len()],
+            sum: vec![0.0; pass_len],
             bufs: PassBuffers::new(rows.max(cols), lanes),
         }
     }
@@ -641,19 +643,26 @@ impl RecursiveConv {
             }
             return;
         }
-        let (rp, cp) = (padded(rows), padded(cols));
-        // x runs along rows: pass on the transpose (lines of `cols` cells, rows as lanes)
-        transpose(input, cols, rows, cols, &mut self.transposed, rp);
-        for (i, (w, fx, fy)) in self.components.iter().enumerate() {
-            filter_lines(
-                fx,
-                &self.transposed,
-                rp,
-                &mut self.bufs,
-                &mut self.pass_t,
-                Output::Unscaled,
-            );
-            transpose(&self.pass_t, rp, cp, rp, &mut self.pass, cp);
+        let cp = padded(cols);
+        // x runs along rows: per block of rows, the pass on its transpose (lines of `cols`
+        // cells, the block's rows as lanes), then back into rows
+        for r0 in (0..rows).step_by(BLOCK) {
+            let n = BLOCK.min(rows - r0);
+            let lanes = padded(n);
+            transpose(&input[r0 * cols..], cols, n, cols, &mut self.block, lanes);
+            for ((_, fx, _), pass) in self.components.iter().zip(&mut self.passes) {
+                filter_lines(
+                    fx,
+                    &self.block,
+                    lanes,
+                    &mut self.bufs,
+                    &mut self.block_pass,
+                    Output::Unscaled,
+                );
+                transpose(&self.block_pass, lanes, cp, lanes, &mut pass[r0 * cp..], cp);
+            }
+        }
+        for (i, ((w, fx, fy), pass)) in self.components.iter().zip(&self.passes).enumerate() {
             let fy = fy.as_ref().expect("2-D fields have a y filter");
             // the x pass's scale goes with the weight
             let w = *w * fx.scale();
@@ -662,7 +671,7 @@ impl RecursiveConv {
             } else {
                 Output::Set(w)
             };
-            filter_lines(fy, &self.pass, cp, &mut self.bufs, &mut self.sum, output);
+            filter_lines(fy, pass, cp, &mut self.bufs, &mut self.sum, output);
         }
         for (o, s) in out.chunks_exact_mut(cols).zip(self.sum.chunks_exact(cp)) {
             o.copy_from_slice(&s[..cols]);
