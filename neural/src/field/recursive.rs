@@ -469,9 +469,12 @@ pub(super) fn filter_lines(
 }
 
 /// `dst[c * dst_stride + r] = src[r * src_stride + c]` for a `rows` x `cols` block, in whole
-/// 8 x 8 tiles: `dst` holds `padded(cols)` lines of `dst_stride >= padded(rows)` cells, and its
-/// cells beyond the block are written 0. Tiles are read a row at a time and written a column at
-/// a time, so both stay in L1.
+/// 8 x 8 tiles: `dst` holds `padded(cols)` lines of `dst_stride >= padded(rows)` cells (a
+/// multiple of 8), and its cells beyond the block are written 0.
+///
+/// The loops keep few live pointers (a strip's eight rows share one length, a tile's eight
+/// output lines come from one slice), so their bounds checks fold into one per tile and
+/// nothing spills; the first version spent more time on those than on the shuffles.
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
 pub(super) fn transpose(
     src: &[f32],
@@ -482,48 +485,30 @@ pub(super) fn transpose(
     dst_stride: usize,
 ) {
     const T: usize = 8;
-    let mut pad = [[0.0f32; T]; T];
-    for r0 in (0..rows).step_by(T) {
-        for c0 in (0..cols).step_by(T) {
-            // A whole tile is read in place, through one slice (few live pointers, one bounds
-            // check per row); an edge tile is copied, padded with zeros.
-            let whole = r0 + T <= rows && c0 + T <= cols;
-            let tile: [&[f32; T]; T] = if whole {
-                let block = &src[r0 * src_stride + c0..][..(T - 1) * src_stride + T];
-                std::array::from_fn(|i| block[i * src_stride..][..T].try_into().expect("a row"))
-            } else {
-                for (i, p) in pad.iter_mut().enumerate() {
-                    p.fill(0.0);
-                    if r0 + i < rows {
-                        let row = &src[(r0 + i) * src_stride..][..cols];
-                        let rest = &row[c0..(c0 + T).min(cols)];
-                        p[..rest.len()].copy_from_slice(rest);
-                    }
-                }
-                std::array::from_fn(|i| &pad[i])
-            };
-            // With AVX: rows i and i + 4 paired by halves as they load (inserts, not
-            // cross-lane shuffles), then two in-lane 4 x 4 transposes (LLVM picks the
-            // shuffles: 16 for 64 values instead of 24; the shuffle port is the bottleneck),
-            // else element by element.
-            let transposed: [[f32; T]; T] = multiversion::target::match_target! {
+    // One tile: with AVX, rows i and i + 4 paired by halves as they load (inserts, not
+    // cross-lane shuffles), then two in-lane 4 x 4 transposes (LLVM picks the shuffles: 16 for
+    // 64 values instead of 24), else element by element. A macro, not a closure: a closure
+    // would not inherit the clone's target features, and each intrinsic would become a call.
+    macro_rules! tile {
+        ($row:expr) => {
+            multiversion::target::match_target! {
                 "x86_64+avx" => {
                 use std::arch::x86_64::{
                     __m128, __m256, _mm256_blend_ps, _mm256_castps128_ps256,
                     _mm256_insertf128_ps, _mm256_shuffle_ps, _mm256_unpackhi_ps,
                     _mm256_unpacklo_ps,
                 };
-                let half = |i: usize, h: usize| -> __m128 {
-                    let q: [f32; 4] = tile[i][4 * h..4 * h + 4].try_into().expect("a half");
-                    bytemuck::cast(q)
-                };
-                // (macros, not closures: a closure would not inherit the clone's target
-                // features, and each intrinsic would become a call)
+                macro_rules! half {
+                    ($i:expr, $h:expr) => {{
+                        let q: [f32; 4] = ($row)($i)[4 * $h..4 * $h + 4].try_into().expect("a half");
+                        bytemuck::cast::<[f32; 4], __m128>(q)
+                    }};
+                }
                 macro_rules! pair {
                     ($i:expr, $h:expr) => {
                         _mm256_insertf128_ps::<1>(
-                            _mm256_castps128_ps256(half($i, $h)),
-                            half($i + 4, $h),
+                            _mm256_castps128_ps256(half!($i, $h)),
+                            half!($i + 4, $h),
                         )
                     };
                 }
@@ -550,14 +535,54 @@ pub(super) fn transpose(
                     let (lo, hi) = (four!(0), four!(1));
                     [lo[0], lo[1], lo[2], lo[3], hi[0], hi[1], hi[2], hi[3]]
                 };
-                c.map(bytemuck::cast)
+                c.map(bytemuck::cast::<__m256, [f32; T]>)
                 }
-                _ => std::array::from_fn(|j| std::array::from_fn(|i| tile[i][j])),
-            };
-            let out = &mut dst[c0 * dst_stride + r0..][..(T - 1) * dst_stride + T];
-            for (j, col) in transposed.iter().enumerate() {
-                out[j * dst_stride..][..T].copy_from_slice(col);
+                _ => std::array::from_fn::<[f32; T], T, _>(|j| std::array::from_fn(|i| ($row)(i)[j])),
             }
+        };
+    }
+    // A tile's eight columns into the eight output lines from `c0`, cells `r0..r0 + 8`: `dst`
+    // seen as 8-cell vectors, a constant-trip loop (unrolled, the columns stay in registers).
+    assert!(
+        dst_stride.is_multiple_of(T),
+        "transpose: dst lines of whole vectors"
+    );
+    let stride = dst_stride / T;
+    let (vectors, _) = dst.as_chunks_mut::<T>();
+    macro_rules! store {
+        ($t:expr, $r0:expr, $c0:expr) => {{
+            let at = $c0 * stride + $r0 / T;
+            for (j, col) in $t.iter().enumerate() {
+                vectors[at + j * stride] = *col;
+            }
+        }};
+    }
+    let mut pad = [[0.0f32; T]; T];
+    for r0 in (0..rows).step_by(T) {
+        let n = T.min(rows - r0);
+        let mut c0 = 0;
+        if n == T {
+            let strip: [&[f32]; T] = std::array::from_fn(|i| &src[(r0 + i) * src_stride..][..cols]);
+            while c0 + T <= cols {
+                let t = tile!(|i: usize| -> &[f32; T] {
+                    strip[i][c0..c0 + T].try_into().expect("a row")
+                });
+                store!(t, r0, c0);
+                c0 += T;
+            }
+        }
+        // the strip's edge tiles, padded with zeros
+        while c0 < cols {
+            let w = T.min(cols - c0);
+            for (i, p) in pad.iter_mut().enumerate() {
+                p.fill(0.0);
+                if i < n {
+                    p[..w].copy_from_slice(&src[(r0 + i) * src_stride + c0..][..w]);
+                }
+            }
+            let t = tile!(|i: usize| &pad[i]);
+            store!(t, r0, c0);
+            c0 += T;
         }
     }
 }
@@ -659,7 +684,14 @@ impl RecursiveConv {
                     &mut self.block_pass,
                     Output::Unscaled,
                 );
-                transpose(&self.block_pass, lanes, cp, lanes, &mut pass[r0 * cp..], cp);
+                transpose(
+                    &self.block_pass,
+                    lanes,
+                    cols,
+                    lanes,
+                    &mut pass[r0 * cp..],
+                    cp,
+                );
             }
         }
         for (i, ((w, fx, fy), pass)) in self.components.iter().zip(&self.passes).enumerate() {
