@@ -288,7 +288,9 @@ pub(super) enum Output {
 }
 
 /// The filtered lines `g * src` along `f.len`-cell lines in `lanes` lanes (`(n, l)` at
-/// `n * lanes + l`; `lanes` is 1 or a multiple of 8) into `dst`, as `output` says.
+/// `n * lanes + l`; `lanes` is 1 or a multiple of 8) into `dst`, as `output` says: its lines
+/// are `dst_stride` cells apart and hold the first `lanes.min(dst_stride)` lanes (so the last
+/// pass can write a field whose width is no multiple of 8 in place).
 ///
 /// The lanes go through in blocks of 16 or 8 with the recursions' states in registers (16 lanes
 /// keep two independent recursions in flight: one alone waits on each multiply-add's latency);
@@ -307,6 +309,7 @@ pub(super) fn filter_lines(
     lanes: usize,
     bufs: &mut PassBuffers,
     dst: &mut [f32],
+    dst_stride: usize,
     output: Output,
 ) {
     const FMA: bool = multiversion::target::target_cfg_f!(target_feature = "fma");
@@ -321,7 +324,9 @@ pub(super) fn filter_lines(
     }
     let len = f.len;
     let cells = len * lanes;
-    let (src, dst) = (&src[..cells], &mut dst[..cells]);
+    let valid = lanes.min(dst_stride);
+    let src = &src[..cells];
+    let dst = &mut dst[..(len - 1) * dst_stride + valid];
     let c = match &f.kind {
         Kind::Recursive(c) => c,
         Kind::Taps {
@@ -334,9 +339,9 @@ pub(super) fn filter_lines(
                 Output::Add(w) => (w, true),
                 Output::Unscaled => (1.0, false),
             };
-            let line = |n: usize| n * lanes..(n + 1) * lanes;
+            let line = |n: usize| n * lanes..n * lanes + valid;
             for n in 0..len {
-                let out = &mut dst[line(n)];
+                let out = &mut dst[n * dst_stride..][..valid];
                 if !accumulate {
                     out.fill(0.0);
                 }
@@ -433,36 +438,53 @@ pub(super) fn filter_lines(
                 }
             }
             [[p1, p2], [q1, q2], [r1, r2]] = t;
-            for n in (0..len).rev() {
-                let r = sections!(at(forward, n));
-                let out: &mut [f32; W] = (&mut dst[n * lanes + o..][..W])
-                    .try_into()
-                    .expect("W lanes");
-                if accumulate {
-                    for l in 0..W {
-                        out[l] = mad!(gain, r[l], out[l]);
+            // the output lanes of this block: all W, or the last few of a line that
+            // ends inside the block
+            macro_rules! store {
+                ($out:expr, $r:expr) => {{
+                    let (out, r) = ($out, $r);
+                    if accumulate {
+                        for (o, &r) in out.iter_mut().zip(r) {
+                            *o = mad!(gain, r, *o);
+                        }
+                    } else if unscaled {
+                        out.copy_from_slice(r);
+                    } else {
+                        for (o, &r) in out.iter_mut().zip(r) {
+                            *o = gain * r;
+                        }
                     }
-                } else if unscaled {
-                    *out = r;
-                } else {
-                    for l in 0..W {
-                        out[l] = gain * r[l];
-                    }
+                }};
+            }
+            let k = W.min(valid - o);
+            if k == W {
+                for n in (0..len).rev() {
+                    let r = sections!(at(forward, n));
+                    let out: &mut [f32; W] = (&mut dst[n * dst_stride + o..][..W])
+                        .try_into()
+                        .expect("W lanes");
+                    store!(out, &r);
+                }
+            } else {
+                for n in (0..len).rev() {
+                    let r = sections!(at(forward, n));
+                    store!(&mut dst[n * dst_stride + o..][..k], &r[..k]);
                 }
             }
         }};
     }
     if lanes.is_multiple_of(8) {
         let mut o = 0;
-        while o + 16 <= lanes {
+        while o + 16 <= valid {
             block!(16, o);
             o += 16;
         }
-        if o < lanes {
+        while o < valid {
             block!(8, o);
+            o += 8;
         }
     } else {
-        for o in 0..lanes {
+        for o in 0..valid {
             block!(1, o);
         }
     }
@@ -605,11 +627,9 @@ pub(super) struct RecursiveConv {
     /// A block of rows transposed (`padded(cols)` lines of `BLOCK` lanes), and its x pass.
     block: Vec<f32>,
     block_pass: Vec<f32>,
-    /// Per Gaussian its x pass back in rows (`padded(rows)` lines of `padded(cols)` lanes), and
-    /// the sum of the y passes. Lines and lanes beyond the field stay 0: the passes run over the
-    /// field's lines only.
+    /// Per Gaussian its x pass back in rows (`padded(rows)` lines of `padded(cols)` lanes; lanes
+    /// beyond the field stay 0). The y passes write their sum straight into the output.
     passes: Vec<Vec<f32>>,
-    sum: Vec<f32>,
     bufs: PassBuffers,
 }
 
@@ -645,7 +665,6 @@ impl RecursiveConv {
             block: vec![0.0; block_len],
             block_pass: vec![0.0; block_len],
             passes: vec![vec![0.0; pass_len]; components.len()],
-            sum: vec![0.0; pass_len],
             bufs: PassBuffers::new(rows.max(cols), lanes),
         }
     }
@@ -664,7 +683,7 @@ impl RecursiveConv {
                 } else {
                     Output::Set(*w)
                 };
-                filter_lines(fx, input, 1, &mut self.bufs, out, output);
+                filter_lines(fx, input, 1, &mut self.bufs, out, 1, output);
             }
             return;
         }
@@ -682,6 +701,7 @@ impl RecursiveConv {
                     lanes,
                     &mut self.bufs,
                     &mut self.block_pass,
+                    lanes,
                     Output::Unscaled,
                 );
                 transpose(
@@ -703,10 +723,7 @@ impl RecursiveConv {
             } else {
                 Output::Set(w)
             };
-            filter_lines(fy, pass, cp, &mut self.bufs, &mut self.sum, output);
-        }
-        for (o, s) in out.chunks_exact_mut(cols).zip(self.sum.chunks_exact(cp)) {
-            o.copy_from_slice(&s[..cols]);
+            filter_lines(fy, pass, cp, &mut self.bufs, out, cols, output);
         }
     }
 }
@@ -721,7 +738,7 @@ mod tests {
         x[at] = 1.0;
         let mut y = vec![0.0; f.len];
         let mut bufs = PassBuffers::new(f.len, 1);
-        filter_lines(f, &x, 1, &mut bufs, &mut y, Output::Set(1.0));
+        filter_lines(f, &x, 1, &mut bufs, &mut y, 1, Output::Set(1.0));
         y
     }
 
