@@ -335,8 +335,8 @@ impl NeuralField {
                         + components
                             .iter()
                             .map(|t| {
-                                (recursive::ops_per_cell(t, cols)
-                                    + recursive::ops_per_cell(t, rows))
+                                (recursive::ops_per_cell(t, cols, params.border)
+                                    + recursive::ops_per_cell(t, rows, params.border))
                                     as f64
                             })
                             .sum::<f64>());

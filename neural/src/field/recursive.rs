@@ -138,8 +138,10 @@ struct Cascade {
     /// Zero border: the backward sections' start `[t_j[len], t_j[len+1]]` (rows) from the
     /// forward sections' last state `[s_j[len-1], s_j[len-2]]` (columns).
     tail: [[f32; 6]; 6],
-    /// Circular border: per section, its response to an impulse folded onto the ring.
-    periodic: Option<[Vec<f32>; 3]>,
+    /// Circular border: the weights of the cell `k` steps before (forward) or after (backward)
+    /// a line's end in the sections' start states `[s_0[-1], s_0[-2], s_1[-1], ..]`: each
+    /// section's response to an impulse folded onto the ring, at `k` and `k - 1`.
+    periodic: Option<Vec<[f32; 6]>>,
 }
 
 impl Cascade {
@@ -176,8 +178,17 @@ impl Cascade {
                 tail[2 * j + 1][col] = after[j] as f32;
             }
         }
-        let periodic = (border == Border::Circular)
-            .then(|| std::array::from_fn(|j| fold(h.iter().map(|v| v[j]), len)));
+        let periodic = (border == Border::Circular).then(|| {
+            let rings: [Vec<f32>; 3] = std::array::from_fn(|j| fold(h.iter().map(|v| v[j]), len));
+            let reach = rings.iter().map(Vec::len).max().unwrap_or(0);
+            let at = |j: usize, k: usize| rings[j].get(k).copied().unwrap_or(0.0);
+            (0..(reach + 1).min(len))
+                .map(|k| {
+                    let before = (k + len - 1) % len;
+                    std::array::from_fn(|q| at(q / 2, if q % 2 == 0 { k } else { before }))
+                })
+                .collect()
+        });
         Self {
             a,
             gain,
@@ -252,10 +263,14 @@ fn by_recursion(sigma: f32) -> bool {
 }
 
 /// Vector operations per cell of one pass of the Gaussian `t` along `len`-cell lines (for
-/// choosing a method): a recursion's 13, or one per tap.
-pub(super) fn ops_per_cell(t: &Taps, len: usize) -> usize {
+/// choosing a method): a recursion's 13, and on a circular border up to 12 more for the
+/// periodic starts (six multiply-adds per cell of the ring, each way); or one per tap.
+pub(super) fn ops_per_cell(t: &Taps, len: usize, border: Border) -> usize {
     if by_recursion(t.sigma) {
-        13
+        match border {
+            Border::Zero => 13,
+            Border::Circular => 25,
+        }
     } else {
         t.taps.len().min(len)
     }
@@ -378,28 +393,25 @@ pub(super) fn filter_lines(
             let at = |v: &[f32], k: usize| -> [f32; W] {
                 v[k * lanes + o..][..W].try_into().expect("W lanes")
             };
-            // the sections' states at two steps, in the periodic steady state: per section
-            // its folded response against `$v` at the cells `$a(m)` and `$b(m)`
+            // the sections' states at two steps, in the periodic steady state: the folded
+            // responses against `$v` at the cells `$a(k)`, one load per cell for all six
             macro_rules! periodic {
-                ($rings:expr, $v:expr, $a:expr, $b:expr) => {{
-                    let mut s = [[[0.0f32; W]; 2]; 3];
-                    for (j, ring) in $rings.iter().enumerate() {
-                        for (m, &h) in ring.iter().enumerate() {
-                            let (v0, v1) = (at($v, $a(m)), at($v, $b(m)));
+                ($weights:expr, $v:expr, $a:expr) => {{
+                    let mut s = [[0.0f32; W]; 6];
+                    for (k, w) in $weights.iter().enumerate() {
+                        let x = at($v, $a(k));
+                        for (s, &w) in s.iter_mut().zip(w) {
                             for l in 0..W {
-                                s[j][0][l] = mad!(h, v0[l], s[j][0][l]);
-                                s[j][1][l] = mad!(h, v1[l], s[j][1][l]);
+                                s[l] = mad!(w, x[l], s[l]);
                             }
                         }
                     }
-                    s
+                    [[s[0], s[1]], [s[2], s[3]], [s[4], s[5]]]
                 }};
             }
             // states [n-1], [n-2] of the three sections
             let s = match &c.periodic {
-                Some(rings) => {
-                    periodic!(rings, src, |m| len - 1 - m, |m| (2 * len - 2 - m) % len)
-                }
+                Some(weights) => periodic!(weights, src, |k| len - 1 - k),
                 None => [[[0.0f32; W]; 2]; 3],
             };
             let [[mut p1, mut p2], [mut q1, mut q2], [mut r1, mut r2]] = s;
@@ -424,8 +436,8 @@ pub(super) fn filter_lines(
             }
             // the backward start: states [n+1], [n+2]
             let mut t = [[[0.0f32; W]; 2]; 3];
-            if let Some(rings) = &c.periodic {
-                t = periodic!(rings, forward, |m| m % len, |m| (m + 1) % len);
+            if let Some(weights) = &c.periodic {
+                t = periodic!(weights, forward, |k| k);
             } else {
                 let last = [p1, p2, q1, q2, r1, r2];
                 for (row, m) in c.tail.iter().enumerate() {
