@@ -502,121 +502,168 @@ pub(super) fn filter_lines(
     }
 }
 
-/// `dst[c * dst_stride + r] = src[r * src_stride + c]` for a `rows` x `cols` block, in whole
-/// 8 x 8 tiles: `dst` holds `padded(cols)` lines of `dst_stride >= padded(rows)` cells (a
-/// multiple of 8), and its cells beyond the block are written 0.
-///
-/// The loops keep few live pointers (a strip's eight rows share one length, a tile's eight
-/// output lines come from one slice), so their bounds checks fold into one per tile and
-/// nothing spills; the first version spent more time on those than on the shuffles.
+/// The 8 x 8 transpose of the tile whose row `i` is `$row(i)` (a `&[f32; 8]`-like slice), as
+/// eight columns; to be used inside a multiversioned function. With AVX, rows i and i + 4 are
+/// paired by halves as they load (inserts, not cross-lane shuffles), then come two in-lane 4 x 4
+/// transposes (LLVM picks the shuffles: 16 for 64 values instead of 24); elsewhere element by
+/// element. A macro, not a closure: a closure would not inherit the clone's target features,
+/// and each intrinsic would become a call.
+macro_rules! tile8 {
+    ($row:expr) => {
+        multiversion::target::match_target! {
+            "x86_64+avx" => {
+            use std::arch::x86_64::{
+                __m128, __m256, _mm256_blend_ps, _mm256_castps128_ps256, _mm256_insertf128_ps,
+                _mm256_shuffle_ps, _mm256_unpackhi_ps, _mm256_unpacklo_ps,
+            };
+            macro_rules! half {
+                ($i:expr, $h:expr) => {{
+                    let q: [f32; 4] = ($row)($i)[4 * $h..4 * $h + 4].try_into().expect("a half");
+                    bytemuck::cast::<[f32; 4], __m128>(q)
+                }};
+            }
+            macro_rules! pair {
+                ($i:expr, $h:expr) => {
+                    _mm256_insertf128_ps::<1>(
+                        _mm256_castps128_ps256(half!($i, $h)),
+                        half!($i + 4, $h),
+                    )
+                };
+            }
+            // four rows (each the half of rows i and i + 4) to four columns
+            macro_rules! four {
+                ($h:expr) => {{
+                    let (a, b, c, d) = (pair!(0, $h), pair!(1, $h), pair!(2, $h), pair!(3, $h));
+                    let (t0, t1) = (_mm256_unpacklo_ps(a, b), _mm256_unpackhi_ps(a, b));
+                    let (t2, t3) = (_mm256_unpacklo_ps(c, d), _mm256_unpackhi_ps(c, d));
+                    let v = _mm256_shuffle_ps::<0x4E>(t0, t2);
+                    let w = _mm256_shuffle_ps::<0x4E>(t1, t3);
+                    [
+                        _mm256_blend_ps::<0xCC>(t0, v),
+                        _mm256_blend_ps::<0xCC>(v, t2),
+                        _mm256_blend_ps::<0xCC>(t1, w),
+                        _mm256_blend_ps::<0xCC>(w, t3),
+                    ]
+                }};
+            }
+            // SAFETY: this arm is compiled only into the clone that multiversion dispatches to
+            // after detecting AVX at run time; the intrinsics touch registers only.
+            let c: [__m256; 8] = unsafe {
+                let (lo, hi) = (four!(0), four!(1));
+                [lo[0], lo[1], lo[2], lo[3], hi[0], hi[1], hi[2], hi[3]]
+            };
+            c.map(bytemuck::cast::<__m256, [f32; 8]>)
+            }
+            _ => std::array::from_fn::<[f32; 8], 8, _>(|j| std::array::from_fn(|i| ($row)(i)[j])),
+        }
+    };
+}
+
+/// Tile edge of the transposes.
+const T: usize = 8;
+
+/// A tile of `rows` rows by `w` columns from `(r0, c0)` of `src`, padded with zeros (inlined,
+/// and copied cell by cell: a short copy of run-time length would be a library call).
+#[inline(always)]
+fn edge_tile(
+    src: &[f32],
+    stride: usize,
+    (r0, c0): (usize, usize),
+    (rows, w): (usize, usize),
+) -> [[f32; T]; T] {
+    let mut pad = [[0.0f32; T]; T];
+    for (i, p) in pad.iter_mut().enumerate().take(rows) {
+        for (p, &x) in p.iter_mut().zip(&src[(r0 + i) * stride + c0..][..w]) {
+            *p = x;
+        }
+    }
+    pad
+}
+
+/// Into lines of `DST` cells (a compile-time stride: a tile's eight stores then sit at fixed
+/// offsets from one index, one bounds check): `dst[c * DST + r] = src[r * src_stride + c]` for
+/// a `rows` x `cols` block, `rows <= DST`, `dst` holding `padded(cols)` lines; its cells beyond
+/// the block (to `padded(rows)`) are written 0. The rows of a strip share one length, so their loads need one
+/// bounds check per tile too.
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
-pub(super) fn transpose(
+pub(super) fn transpose_in<const DST: usize>(
     src: &[f32],
     src_stride: usize,
     rows: usize,
     cols: usize,
     dst: &mut [f32],
-    dst_stride: usize,
 ) {
-    const T: usize = 8;
-    // One tile: with AVX, rows i and i + 4 paired by halves as they load (inserts, not
-    // cross-lane shuffles), then two in-lane 4 x 4 transposes (LLVM picks the shuffles: 16 for
-    // 64 values instead of 24), else element by element. A macro, not a closure: a closure
-    // would not inherit the clone's target features, and each intrinsic would become a call.
-    macro_rules! tile {
-        ($row:expr) => {
-            multiversion::target::match_target! {
-                "x86_64+avx" => {
-                use std::arch::x86_64::{
-                    __m128, __m256, _mm256_blend_ps, _mm256_castps128_ps256,
-                    _mm256_insertf128_ps, _mm256_shuffle_ps, _mm256_unpackhi_ps,
-                    _mm256_unpacklo_ps,
-                };
-                macro_rules! half {
-                    ($i:expr, $h:expr) => {{
-                        let q: [f32; 4] = ($row)($i)[4 * $h..4 * $h + 4].try_into().expect("a half");
-                        bytemuck::cast::<[f32; 4], __m128>(q)
-                    }};
-                }
-                macro_rules! pair {
-                    ($i:expr, $h:expr) => {
-                        _mm256_insertf128_ps::<1>(
-                            _mm256_castps128_ps256(half!($i, $h)),
-                            half!($i + 4, $h),
-                        )
-                    };
-                }
-                // four rows (each the half of rows i and i + 4) to four columns
-                macro_rules! four {
-                    ($h:expr) => {{
-                        let (a, b, c, d) = (pair!(0, $h), pair!(1, $h), pair!(2, $h), pair!(3, $h));
-                        let (t0, t1) = (_mm256_unpacklo_ps(a, b), _mm256_unpackhi_ps(a, b));
-                        let (t2, t3) = (_mm256_unpacklo_ps(c, d), _mm256_unpackhi_ps(c, d));
-                        let v = _mm256_shuffle_ps::<0x4E>(t0, t2);
-                        let w = _mm256_shuffle_ps::<0x4E>(t1, t3);
-                        [
-                            _mm256_blend_ps::<0xCC>(t0, v),
-                            _mm256_blend_ps::<0xCC>(v, t2),
-                            _mm256_blend_ps::<0xCC>(t1, w),
-                            _mm256_blend_ps::<0xCC>(w, t3),
-                        ]
-                    }};
-                }
-                // SAFETY: this arm is compiled only into the clone that multiversion
-                // dispatches to after detecting AVX at run time; the intrinsics touch
-                // registers only.
-                let c: [__m256; 8] = unsafe {
-                    let (lo, hi) = (four!(0), four!(1));
-                    [lo[0], lo[1], lo[2], lo[3], hi[0], hi[1], hi[2], hi[3]]
-                };
-                c.map(bytemuck::cast::<__m256, [f32; T]>)
-                }
-                _ => std::array::from_fn::<[f32; T], T, _>(|j| std::array::from_fn(|i| ($row)(i)[j])),
-            }
-        };
-    }
-    // A tile's eight columns into the eight output lines from `c0`, cells `r0..r0 + 8`: `dst`
-    // seen as 8-cell vectors, a constant-trip loop (unrolled, the columns stay in registers).
-    assert!(
-        dst_stride.is_multiple_of(T),
-        "transpose: dst lines of whole vectors"
-    );
-    let stride = dst_stride / T;
-    let (vectors, _) = dst.as_chunks_mut::<T>();
     macro_rules! store {
         ($t:expr, $r0:expr, $c0:expr) => {{
-            let at = $c0 * stride + $r0 / T;
+            let out = &mut dst[$c0 * DST + $r0..][..(T - 1) * DST + T];
             for (j, col) in $t.iter().enumerate() {
-                vectors[at + j * stride] = *col;
+                out[j * DST..][..T].copy_from_slice(col);
             }
         }};
     }
-    let mut pad = [[0.0f32; T]; T];
     for r0 in (0..rows).step_by(T) {
         let n = T.min(rows - r0);
         let mut c0 = 0;
         if n == T {
             let strip: [&[f32]; T] = std::array::from_fn(|i| &src[(r0 + i) * src_stride..][..cols]);
             while c0 + T <= cols {
-                let t = tile!(|i: usize| -> &[f32; T] {
-                    strip[i][c0..c0 + T].try_into().expect("a row")
-                });
+                let t = tile8!(|i: usize| &strip[i][c0..c0 + T]);
                 store!(t, r0, c0);
                 c0 += T;
             }
         }
-        // the strip's edge tiles, padded with zeros
         while c0 < cols {
-            let w = T.min(cols - c0);
-            for (i, p) in pad.iter_mut().enumerate() {
-                p.fill(0.0);
-                if i < n {
-                    p[..w].copy_from_slice(&src[(r0 + i) * src_stride + c0..][..w]);
-                }
-            }
-            let t = tile!(|i: usize| &pad[i]);
+            let pad = edge_tile(src, src_stride, (r0, c0), (n, T.min(cols - c0)));
+            let t = tile8!(|i: usize| &pad[i]);
             store!(t, r0, c0);
             c0 += T;
+        }
+    }
+}
+
+/// From lines of `SRC` cells (compile-time, as [`transpose_in`]'s `DST`):
+/// `dst[c * dst_stride + r] = src[r * SRC + c]` for a `rows` x `cols` block, `cols` a multiple
+/// of 8 and at most `SRC`, `dst` holding `cols` whole lines of `dst_stride >= padded(rows)`
+/// cells; its cells beyond the block (to `padded(rows)`) are written 0. The eight output lines
+/// of a tile column are taken once and share one length.
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
+pub(super) fn transpose_out<const SRC: usize>(
+    src: &[f32],
+    rows: usize,
+    cols: usize,
+    dst: &mut [f32],
+    dst_stride: usize,
+) {
+    assert!(
+        cols.is_multiple_of(T) && cols <= SRC,
+        "transpose_out: whole vectors of lanes"
+    );
+    let rp = padded(rows);
+    for (c0, lines) in (0..cols)
+        .step_by(T)
+        .zip(dst.chunks_exact_mut(T * dst_stride))
+    {
+        let mut lines = lines.chunks_exact_mut(dst_stride).map(|l| &mut l[..rp]);
+        let mut lines: [&mut [f32]; T] =
+            std::array::from_fn(|_| lines.next().expect("eight lines"));
+        macro_rules! store {
+            ($t:expr, $r0:expr) => {{
+                for (line, col) in lines.iter_mut().zip(&$t) {
+                    line[$r0..$r0 + T].copy_from_slice(col);
+                }
+            }};
+        }
+        let mut r0 = 0;
+        while r0 + T <= rows {
+            let tile = &src[r0 * SRC + c0..][..(T - 1) * SRC + T];
+            let t = tile8!(|i: usize| &tile[i * SRC..][..T]);
+            store!(t, r0);
+            r0 += T;
+        }
+        if r0 < rows {
+            let pad = edge_tile(src, SRC, (r0, c0), (rows - r0, T));
+            let t = tile8!(|i: usize| &pad[i]);
+            store!(t, r0);
         }
     }
 }
@@ -705,7 +752,12 @@ impl RecursiveConv {
         for r0 in (0..rows).step_by(BLOCK) {
             let n = BLOCK.min(rows - r0);
             let lanes = padded(n);
-            transpose(&input[r0 * cols..], cols, n, cols, &mut self.block, lanes);
+            let rows_in = &input[r0 * cols..];
+            if lanes == BLOCK {
+                transpose_in::<BLOCK>(rows_in, cols, n, cols, &mut self.block);
+            } else {
+                transpose_in::<T>(rows_in, cols, n, cols, &mut self.block);
+            }
             for ((_, fx, _), pass) in self.components.iter().zip(&mut self.passes) {
                 filter_lines(
                     fx,
@@ -716,14 +768,12 @@ impl RecursiveConv {
                     lanes,
                     Output::Unscaled,
                 );
-                transpose(
-                    &self.block_pass,
-                    lanes,
-                    cols,
-                    lanes,
-                    &mut pass[r0 * cp..],
-                    cp,
-                );
+                let rows_out = &mut pass[r0 * cp..];
+                if lanes == BLOCK {
+                    transpose_out::<BLOCK>(&self.block_pass, cols, lanes, rows_out, cp);
+                } else {
+                    transpose_out::<T>(&self.block_pass, cols, lanes, rows_out, cp);
+                }
             }
         }
         for (i, ((w, fx, fy), pass)) in self.components.iter().zip(&self.passes).enumerate() {
@@ -849,20 +899,44 @@ mod tests {
     }
 
     #[test]
-    fn transpose_swaps_rows_and_columns() {
+    fn transposes_swap_rows_and_columns_and_pad_with_zeros() {
         let (rows, cols) = (19, 37);
         let src: Vec<f32> = (0..rows * cols).map(|i| i as f32).collect();
-        let (rp, cp) = (padded(rows), padded(cols));
-        let mut t = vec![f32::NAN; rp * cp];
-        transpose(&src, cols, rows, cols, &mut t, rp);
+        // in: 37 lines of 24 cells, the last 5 cells of each and the last 3 lines padding
+        const RP: usize = 24;
+        let cp = padded(cols);
+        let mut t = vec![f32::NAN; RP * cp];
+        transpose_in::<RP>(&src, cols, rows, cols, &mut t);
         for c in 0..cp {
-            for r in 0..rp {
+            for r in 0..RP {
                 let expected = if r < rows && c < cols {
                     src[r * cols + c]
                 } else {
                     0.0
                 };
-                assert_eq!(t[c * rp + r], expected, "row {r}, column {c}");
+                assert_eq!(t[c * RP + r], expected, "in: row {r}, column {c}");
+            }
+        }
+        // and back out, from lines of 24 lanes into 24 lines of 48 cells: the first 40 hold
+        // the 37 columns and zeros
+        let mut back = vec![f32::NAN; RP * 48];
+        transpose_out::<RP>(&t, cols, RP, &mut back, 48);
+        for r in 0..RP {
+            for c in 0..48 {
+                let cell = back[r * 48 + c];
+                if c < cp {
+                    let expected = if r < rows && c < cols {
+                        src[r * cols + c]
+                    } else {
+                        0.0
+                    };
+                    assert_eq!(cell, expected, "out: row {r}, column {c}");
+                } else {
+                    assert!(
+                        cell.is_nan(),
+                        "out: row {r}, column {c} is beyond the block"
+                    );
+                }
             }
         }
     }
