@@ -124,7 +124,7 @@ fn fold(h: impl Iterator<Item = f64>, len: usize) -> Vec<f32> {
     let peak = ring.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let keep = ring
         .iter()
-        .rposition(|v| v.abs() > peak * 1e-9)
+        .rposition(|v| v.abs() > peak * 1e-7)
         .map_or(0, |i| i + 1);
     ring[..keep].iter().map(|&v| v as f32).collect()
 }
