@@ -17,7 +17,9 @@
 //!
 //! The passes run along lines side by side ("lanes"): element `(n, l)` of a pass is at
 //! `n * lanes + l`, so one step of the recursion over 8 contiguous lanes is one vector
-//! operation. A pass along x therefore works on the transposed field.
+//! operation. A pass along x therefore works on the transposed field, a block of 16 rows at a
+//! time (transposed into 16 lanes, filtered and transposed back while it sits in L1); the
+//! passes along y run on the rows as they are.
 
 use multiversion::multiversion;
 
