@@ -1,0 +1,9 @@
+//! The limbic system of the thesis (chapter 4, section 4.2): the amygdala turns each perceived
+//! event into an emotion and a reward, the hippocampus keeps the recent performance and an
+//! episodic memory of it, and the basal ganglia choose the robot's next action from both.
+//!
+//! The model is a pure library (deterministic, no I/O); the `bica-limbic` daemon runs it on the
+//! 1 ms loop. [`equations`] holds the thesis's formulas, each with its guards.
+
+pub mod emotion;
+pub mod equations;
