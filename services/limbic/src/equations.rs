@@ -276,9 +276,15 @@ mod tests {
     #[test]
     fn amygdala_reward_follows_eq_4_3_and_stays_finite() {
         // 1 / sqrt(2), 1 / (2 sqrt 2)
-        assert!(close(amygdala_reward(0.0, 0.0, 1.0, 0.25), 0.707_106_8));
+        assert!(close(
+            amygdala_reward(0.0, 0.0, 1.0, 0.25),
+            std::f32::consts::FRAC_1_SQRT_2
+        ));
         assert!(close(amygdala_reward(-1.0, -1.0, 1.0, 0.25), 0.353_553_4));
-        assert!(close(amygdala_reward(0.0, 0.0, 2.0, 0.25), 1.414_213_6));
+        assert!(close(
+            amygdala_reward(0.0, 0.0, 2.0, 0.25),
+            std::f32::consts::SQRT_2
+        ));
         // at and next to the singular point (1, 1): held at ad / 0.25
         assert_eq!(amygdala_reward(1.0, 1.0, 1.0, 0.25), 4.0);
         assert_eq!(amygdala_reward(0.9, 1.0, 1.0, 0.25), 4.0);
