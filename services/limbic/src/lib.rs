@@ -5,5 +5,10 @@
 //! The model is a pure library (deterministic, no I/O); the `bica-limbic` daemon runs it on the
 //! 1 ms loop. [`equations`] holds the thesis's formulas, each with its guards.
 
+pub mod amygdala;
 pub mod emotion;
 pub mod equations;
+pub mod error;
+pub mod plane;
+
+pub use error::ConfigError;

@@ -1,0 +1,145 @@
+//! The feature axes the limbic fields live on: an axis maps cells to a quantity (arousal,
+//! valence, performance, reward), a Gaussian input is written as the product of one profile per
+//! axis (two short rows of exps instead of one per cell), and a field's peak is read back in the
+//! axes' units.
+
+use serde::{Deserialize, Serialize};
+
+/// `cells` cells spread evenly from `min` (cell 0) to `max` (the last cell).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Axis {
+    /// The quantity at the first cell.
+    pub min: f32,
+    /// The quantity at the last cell.
+    pub max: f32,
+    /// Cells along the axis (at least 2).
+    pub cells: usize,
+}
+
+impl Axis {
+    /// An axis from `min` to `max` over `cells` cells.
+    pub const fn new(min: f32, max: f32, cells: usize) -> Self {
+        Self { min, max, cells }
+    }
+
+    /// Whether the axis is usable: finite, increasing, two cells or more.
+    pub fn is_valid(&self) -> bool {
+        self.min.is_finite() && self.max.is_finite() && self.max > self.min && self.cells >= 2
+    }
+
+    /// The quantity per cell.
+    pub fn step(&self) -> f32 {
+        (self.max - self.min) / (self.cells - 1) as f32
+    }
+
+    /// The quantity at cell `i`.
+    pub fn at(&self, i: usize) -> f32 {
+        self.min + i as f32 * self.step()
+    }
+
+    /// The quantity at a fractional cell position.
+    pub fn at_position(&self, x: f32) -> f32 {
+        self.min + x * self.step()
+    }
+
+    /// `v` scaled to [-1, 1] over the axis (unclamped).
+    pub fn centred(&self, v: f32) -> f32 {
+        2.0 * (v - self.min) / (self.max - self.min) - 1.0
+    }
+
+    /// `out[i] = exp(-(at(i) - centre)^2 / 2 sigma^2)`, sigma in the axis's units (> 0).
+    pub fn gaussian(&self, centre: f32, sigma: f32, out: &mut [f32]) {
+        let s2 = 2.0 * sigma * sigma;
+        for (i, o) in out.iter_mut().enumerate().take(self.cells) {
+            let d = self.at(i) - centre;
+            *o = (-d * d / s2).exp();
+        }
+    }
+}
+
+/// The largest value of a row-major `rows` x `cols` field and where it is: (value, row, col).
+/// The first of equal maxima wins; a NaN never does.
+pub fn peak(values: &[f32], cols: usize) -> (f32, usize, usize) {
+    let mut best = (f32::NEG_INFINITY, 0usize);
+    for (i, &v) in values.iter().enumerate() {
+        if v > best.0 {
+            best = (v, i);
+        }
+    }
+    let cols = cols.max(1);
+    (best.0, best.1 / cols, best.1 % cols)
+}
+
+/// The centre of mass (row, col, fractional) of a row-major field's non-negative `weights`;
+/// `None` when they sum to nothing.
+pub fn centroid(weights: &[f32], cols: usize) -> Option<(f32, f32)> {
+    let cols = cols.max(1);
+    let (mut total, mut rows_sum, mut cols_sum) = (0.0f64, 0.0f64, 0.0f64);
+    for (r, row) in weights.chunks(cols).enumerate() {
+        let mut row_total = 0.0f32;
+        let mut row_cols = 0.0f32;
+        for (c, &w) in row.iter().enumerate() {
+            let w = if w > 0.0 { w } else { 0.0 };
+            row_total += w;
+            row_cols += w * c as f32;
+        }
+        total += f64::from(row_total);
+        rows_sum += f64::from(row_total) * r as f64;
+        cols_sum += f64::from(row_cols);
+    }
+    (total > 0.0).then(|| ((rows_sum / total) as f32, (cols_sum / total) as f32))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_axis_maps_cells_to_its_quantity() {
+        let a = Axis::new(-1.0, 1.0, 101);
+        assert!(a.is_valid());
+        assert_eq!(a.at(0), -1.0);
+        assert_eq!(a.at(50), 0.0);
+        assert!((a.at(100) - 1.0).abs() < 1e-6);
+        assert_eq!(a.centred(0.5), 0.5);
+        let r = Axis::new(0.0, 4.0, 101);
+        assert_eq!(r.centred(2.0), 0.0);
+        assert_eq!(r.centred(0.0), -1.0);
+        assert!(!Axis::new(1.0, 1.0, 10).is_valid());
+        assert!(!Axis::new(0.0, 1.0, 1).is_valid());
+        assert!(!Axis::new(f32::NAN, 1.0, 10).is_valid());
+    }
+
+    #[test]
+    fn the_gaussian_profile_peaks_at_its_centre() {
+        let a = Axis::new(0.0, 1.0, 11);
+        let mut g = vec![0.0; 11];
+        a.gaussian(0.3, 0.1, &mut g);
+        assert!((g[3] - 1.0).abs() < 1e-6);
+        // one sigma away: e^(-1/2)
+        assert!((g[4] - (-0.5f32).exp()).abs() < 1e-6);
+        assert!((g[2] - g[4]).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_peak_is_found_with_its_row_and_column() {
+        let mut f = vec![0.0; 12];
+        f[7] = 3.0;
+        f[9] = f32::NAN;
+        assert_eq!(peak(&f, 4), (3.0, 1, 3));
+        assert_eq!(peak(&[1.0, 1.0], 2), (1.0, 0, 0));
+    }
+
+    #[test]
+    fn the_centroid_weighs_the_positive_cells() {
+        // 2 x 3: weight 1 at (0, 0), 3 at (1, 2), negatives ignored
+        let w = [1.0, -5.0, 0.0, 0.0, 0.0, 3.0];
+        let (r, c) = centroid(&w, 3).unwrap();
+        assert!(
+            (r - 0.75).abs() < 1e-6 && (c - 1.5).abs() < 1e-6,
+            "{r}, {c}"
+        );
+        assert_eq!(centroid(&[0.0, -1.0], 2), None);
+    }
+}
