@@ -146,6 +146,11 @@ impl Som {
         &self.weights[i * self.params.dim..(i + 1) * self.params.dim]
     }
 
+    /// The weight vector (prototype) of unit `i`; panics if `i` is not a unit.
+    pub fn prototype(&self, i: usize) -> &[f64] {
+        self.unit(i)
+    }
+
     /// Index of the best-matching unit (nearest weight vector) for `x`.
     pub fn bmu(&self, x: &[f64]) -> usize {
         let d2 = |i: usize| {

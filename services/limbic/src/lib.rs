@@ -9,6 +9,7 @@ pub mod amygdala;
 pub mod emotion;
 pub mod equations;
 pub mod error;
+pub mod hippocampus;
 pub mod plane;
 
 pub use error::ConfigError;
