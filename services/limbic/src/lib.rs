@@ -6,6 +6,7 @@
 //! 1 ms loop. [`equations`] holds the thesis's formulas, each with its guards.
 
 pub mod amygdala;
+pub mod basal_ganglia;
 pub mod emotion;
 pub mod equations;
 pub mod error;
