@@ -12,5 +12,6 @@ pub mod equations;
 pub mod error;
 pub mod hippocampus;
 pub mod plane;
+pub mod tissue;
 
 pub use error::ConfigError;
