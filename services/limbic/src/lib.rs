@@ -12,6 +12,7 @@ pub mod equations;
 pub mod error;
 pub mod hippocampus;
 pub mod plane;
+pub mod system;
 pub mod tissue;
 
 pub use error::ConfigError;

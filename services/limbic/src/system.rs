@@ -1,0 +1,245 @@
+//! The three regions and their tissue wired as the thesis's Appendix A loop runs them: each
+//! perceived event is appraised by the amygdala, enters the hippocampus's working memory with
+//! its appraisal, and moves the basal ganglia's input with the amygdala's reward and the
+//! hippocampus's performance and episodic response; every tick integrates all fields and the
+//! tissue, and the basal ganglia commit to an action once their field has settled.
+
+use serde::{Deserialize, Serialize};
+
+use crate::amygdala::{Amygdala, AmygdalaParams, AmygdalaState};
+use crate::basal_ganglia::{BasalGanglia, BasalGangliaParams, Decision};
+use crate::error::ConfigError;
+use crate::hippocampus::{Hippocampus, HippocampusParams, HippocampusState};
+use crate::tissue::{Tissue, TissueParams, TissueState};
+
+/// The limbic system's parameters: one table per region.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LimbicParams {
+    /// The amygdala.
+    pub amygdala: AmygdalaParams,
+    /// The hippocampus.
+    pub hippocampus: HippocampusParams,
+    /// The basal ganglia.
+    pub basal_ganglia: BasalGangliaParams,
+    /// The neural tissue under them.
+    pub tissue: TissueParams,
+}
+
+/// One perceived event: the partner's answer to the robot's request.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Event {
+    /// How long the answer took (s).
+    pub response_time_s: f32,
+    /// The error of the recognised gesture (larger = worse).
+    pub gesture_error: f32,
+    /// Whether the answer was correct (the TF bit).
+    pub correct: bool,
+}
+
+/// Everything one tick produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LimbicTick {
+    /// Ticks since start.
+    pub tick: u64,
+    /// The amygdala's state.
+    pub amygdala: AmygdalaState,
+    /// The hippocampus's state.
+    pub hippocampus: HippocampusState,
+    /// The basal ganglia's peak activation.
+    pub bg_peak_activity: f32,
+    /// The basal ganglia's latest choice (the one made this tick, or before).
+    pub decision: Option<Decision>,
+    /// Whether `decision` was made in this tick.
+    pub decided_now: bool,
+    /// The tissue's rates and potentials.
+    pub tissue: TissueState,
+}
+
+/// The limbic system.
+#[derive(Debug)]
+pub struct LimbicSystem {
+    amygdala: Amygdala,
+    hippocampus: Hippocampus,
+    basal_ganglia: BasalGanglia,
+    tissue: Tissue,
+    tick: u64,
+    events: u64,
+    refused: u64,
+}
+
+/// A field's activation mapped to 0..1 for the tissue (its sigmoid at the peak).
+fn activity(u: f32) -> f32 {
+    1.0 / (1.0 + (-u).exp())
+}
+
+impl LimbicSystem {
+    /// The system at rest, with empty memories.
+    pub fn new(params: LimbicParams) -> Result<Self, ConfigError> {
+        Ok(Self {
+            amygdala: Amygdala::new(params.amygdala)?,
+            hippocampus: Hippocampus::new(params.hippocampus)?,
+            basal_ganglia: BasalGanglia::new(params.basal_ganglia)?,
+            tissue: Tissue::new(params.tissue)?,
+            tick: 0,
+            events: 0,
+            refused: 0,
+        })
+    }
+
+    /// One perceived event through the three regions. An event whose response time or error is
+    /// not a valid number is refused (counted, nothing changes); returns whether it was taken.
+    pub fn perceive(&mut self, event: &Event) -> bool {
+        let Some(reward_am) = self
+            .amygdala
+            .perceive(event.response_time_s, event.gesture_error)
+        else {
+            self.refused += 1;
+            return false;
+        };
+        let a = self.amygdala.state();
+        self.hippocampus
+            .perceive(event.correct, a.arousal, a.valence);
+        let h = self.hippocampus.state();
+        self.basal_ganglia
+            .perceive(reward_am, h.performance, h.episodic_response);
+        self.events += 1;
+        true
+    }
+
+    /// Advances everything by one tick of `dt_ms`. Never allocates.
+    pub fn step(&mut self, dt_ms: f32) -> LimbicTick {
+        self.amygdala.step(dt_ms);
+        self.hippocampus.step(dt_ms);
+        let decided = self.basal_ganglia.step(dt_ms);
+        let (a, h) = (self.amygdala.state(), self.hippocampus.state());
+        let bg = self.basal_ganglia.peak_activity();
+        let tissue = self.tissue.step([
+            activity(a.peak_activity),
+            activity(h.peak_activity),
+            activity(bg),
+        ]);
+        self.tick += 1;
+        LimbicTick {
+            tick: self.tick,
+            amygdala: a,
+            hippocampus: h,
+            bg_peak_activity: bg,
+            decision: self.basal_ganglia.last(),
+            decided_now: decided.is_some(),
+            tissue,
+        }
+    }
+
+    /// Events taken and refused so far.
+    pub fn events(&self) -> (u64, u64) {
+        (self.events, self.refused)
+    }
+
+    /// The amygdala.
+    pub fn amygdala(&self) -> &Amygdala {
+        &self.amygdala
+    }
+
+    /// The hippocampus.
+    pub fn hippocampus(&self) -> &Hippocampus {
+        &self.hippocampus
+    }
+
+    /// The basal ganglia.
+    pub fn basal_ganglia(&self) -> &BasalGanglia {
+        &self.basal_ganglia
+    }
+
+    /// The basal ganglia, to restore their memory.
+    pub fn basal_ganglia_mut(&mut self) -> &mut BasalGanglia {
+        &mut self.basal_ganglia
+    }
+
+    /// The amygdala, to restore its memory.
+    pub fn amygdala_mut(&mut self) -> &mut Amygdala {
+        &mut self.amygdala
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::emotion::Emotion;
+    use crate::equations::{ActionSet, BgState};
+
+    /// `n` events 1.5 s apart; the ticks' decisions made on the way.
+    fn play(s: &mut LimbicSystem, n: usize, event: Event) -> Vec<Decision> {
+        let mut made = Vec::new();
+        for _ in 0..n {
+            assert!(s.perceive(&event));
+            for _ in 0..1500 {
+                let t = s.step(1.0);
+                if t.decided_now {
+                    made.extend(t.decision);
+                }
+            }
+        }
+        made
+    }
+
+    #[test]
+    fn a_good_session_makes_the_robot_happy_and_choose_from_a1_a_poor_one_from_a4() {
+        let mut s = LimbicSystem::new(LimbicParams::default()).unwrap();
+        let good = Event {
+            response_time_s: 0.5,
+            gesture_error: 2.0,
+            correct: true,
+        };
+        let made = play(&mut s, 14, good);
+        assert_eq!(made.len(), 14, "one choice per event");
+        let t = s.step(1.0);
+        assert!(
+            matches!(t.amygdala.emotion, Emotion::Excited | Emotion::Happy),
+            "{t:?}"
+        );
+        assert!(t.hippocampus.performance >= 0.9, "{t:?}");
+        let last = made.last().unwrap();
+        assert_eq!(
+            (last.state, last.set),
+            (BgState::S1, ActionSet::A1),
+            "{last:?}"
+        );
+
+        let poor = Event {
+            response_time_s: 6.0,
+            gesture_error: 60.0,
+            correct: false,
+        };
+        let made = play(&mut s, 14, poor);
+        let t = s.step(1.0);
+        assert!(
+            matches!(t.amygdala.emotion, Emotion::Sad | Emotion::Depressed),
+            "{t:?}"
+        );
+        assert!(t.hippocampus.performance <= 0.1, "{t:?}");
+        let last = made.last().unwrap();
+        assert_eq!(
+            (last.state, last.set),
+            (BgState::S4, ActionSet::A4),
+            "{last:?}"
+        );
+        // the tissue followed: rates and potentials are numbers
+        assert!(t.tissue.rates_hz.iter().all(|r| r.is_finite() && *r >= 0.0));
+    }
+
+    #[test]
+    fn invalid_events_are_refused_and_counted() {
+        let mut s = LimbicSystem::new(LimbicParams::default()).unwrap();
+        let bad = Event {
+            response_time_s: f32::NAN,
+            gesture_error: 1.0,
+            correct: true,
+        };
+        assert!(!s.perceive(&bad));
+        assert_eq!(s.events(), (0, 1));
+        let t = s.step(1.0);
+        assert_eq!(t.decision, None);
+        assert_eq!(t.hippocampus.performance, 0.0);
+    }
+}

@@ -1,0 +1,33 @@
+//! The limbic tick and the handling of an event never allocate (a counting global allocator).
+
+use bica_alloc_count::allocations;
+use bica_limbic::system::{Event, LimbicParams, LimbicSystem};
+
+#[global_allocator]
+static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
+
+#[test]
+fn events_and_ticks_do_not_allocate() {
+    let mut s = LimbicSystem::new(LimbicParams::default()).unwrap();
+    let event = |k: usize| Event {
+        response_time_s: 0.5 + (k % 4) as f32,
+        gesture_error: 2.0 + 10.0 * (k % 3) as f32,
+        correct: k % 2 == 0,
+    };
+    // warm up: the first events and a choice
+    s.perceive(&event(0));
+    for _ in 0..400 {
+        s.step(1.0);
+    }
+    let mut decided = 0;
+    let n = allocations(|| {
+        for k in 1..40 {
+            s.perceive(&event(k));
+            for _ in 0..350 {
+                decided += usize::from(s.step(1.0).decided_now);
+            }
+        }
+    });
+    assert_eq!(n, 0, "allocations in 39 events and their ticks");
+    assert_eq!(decided, 39, "every event led to a choice");
+}
