@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::emotion::{Emotion, EmotionRegions};
 use crate::equations::{amygdala_reward, arousal, valence};
 use crate::error::ConfigError;
-use crate::plane::{Axis, centroid, peak};
+use crate::plane::{Axis, centroid_near, centroid_reach, peak};
 
 /// The amygdala's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -151,6 +151,9 @@ pub struct Amygdala {
     /// The appraisal the input slides to, and where it is now.
     target: Option<(f32, f32)>,
     point: (f32, f32),
+    /// The point the input was last drawn at, and whether it must be drawn anyway.
+    drawn: (f32, f32),
+    redraw: bool,
     state: AmygdalaState,
 }
 
@@ -170,6 +173,8 @@ impl Amygdala {
             memory: vec![0.0; n * n],
             target: None,
             point: (0.0, 0.0),
+            drawn: (0.0, 0.0),
+            redraw: true,
             state: AmygdalaState {
                 arousal: 0.0,
                 valence: 0.0,
@@ -199,6 +204,7 @@ impl Amygdala {
             self.point = (a, v);
         }
         self.target = Some((a, v));
+        self.redraw = true;
         self.state.arousal = a;
         self.state.valence = v;
         self.state.reward = reward;
@@ -212,6 +218,13 @@ impl Amygdala {
             let k = (dt_ms / p.appraisal_tau_ms).min(1.0);
             self.point.0 += k * (a - self.point.0);
             self.point.1 += k * (v - self.point.1);
+        }
+        // the input is redrawn only when its point has moved (by a thousandth of a cell or
+        // more) or the memory changed
+        let moved = (self.point.0 - self.drawn.0).hypot(self.point.1 - self.drawn.1);
+        if self.target.is_some() && (self.redraw || moved >= 2e-5) {
+            self.drawn = self.point;
+            self.redraw = false;
             self.axis
                 .gaussian(self.point.0, p.input_sigma, &mut self.along_a);
             self.axis
@@ -229,7 +242,10 @@ impl Amygdala {
         // the peak's place: the centre of the active region's output (the top of a broad peak
         // is flat, and its maximum wanders over it), or the maximum when nothing is active
         let (u, r, c) = peak(self.field.activation(), p.cells);
-        let (r, c) = match (u > 0.0).then(|| centroid(self.field.output(), p.cells)) {
+        let near = centroid_reach(&p.field);
+        let peak_place =
+            (u > 0.0).then(|| centroid_near(self.field.output(), p.cells, (r, c), near));
+        let (r, c) = match peak_place {
             Some(Some(at)) => at,
             _ => (r as f32, c as f32),
         };
@@ -282,6 +298,7 @@ impl Amygdala {
             ));
         }
         self.memory.copy_from_slice(memory);
+        self.redraw = true;
         Ok(())
     }
 }

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::equations::{ActionSet, BgState, Gesture, action_set, bg_reward, bg_state};
 use crate::error::ConfigError;
-use crate::plane::{Axis, centroid, peak};
+use crate::plane::{Axis, centroid_near, centroid_reach, peak};
 
 /// The basal ganglia's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -313,10 +313,13 @@ impl BasalGanglia {
         let n = p.cells;
         // where the peak is; without one (the field below threshold everywhere), where the
         // input is
+        let near = centroid_reach(&p.field);
         let at = if self.peak_activity > 0.0 {
-            centroid(self.field.output(), n)
+            let (_, r, c) = peak(self.field.activation(), n);
+            centroid_near(self.field.output(), n, (r, c), near)
         } else {
-            centroid(&self.input, n)
+            let (_, r, c) = peak(&self.input, n);
+            centroid_near(&self.input, n, (r, c), near)
         };
         let (row, col) = at.unwrap_or((0.0, 0.0));
         let reward_am = self.reward_axis.at_position(col);

@@ -59,36 +59,65 @@ impl Axis {
 }
 
 /// The largest value of a row-major `rows` x `cols` field and where it is: (value, row, col).
-/// The first of equal maxima wins; a NaN never does.
+/// The first of equal maxima wins; a NaN never does. In lanes, so the compiler vectorises it.
 pub fn peak(values: &[f32], cols: usize) -> (f32, usize, usize) {
-    let mut best = (f32::NEG_INFINITY, 0usize);
-    for (i, &v) in values.iter().enumerate() {
-        if v > best.0 {
-            best = (v, i);
+    const L: usize = 16;
+    let mut lanes = [f32::NEG_INFINITY; L];
+    let chunks = values.chunks_exact(L);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (m, &v) in lanes.iter_mut().zip(c) {
+            *m = if v > *m { v } else { *m };
         }
     }
+    let best = lanes
+        .iter()
+        .chain(rest)
+        .fold(f32::NEG_INFINITY, |m, &v| if v > m { v } else { m });
+    // the first chunk that holds it, then the place in the chunk
+    let at = values
+        .chunks(L)
+        .position(|c| c.iter().fold(false, |hit, &v| hit | (v == best)))
+        .and_then(|k| {
+            let chunk = &values[k * L..(k * L + L).min(values.len())];
+            chunk.iter().position(|&v| v == best).map(|i| k * L + i)
+        })
+        .unwrap_or(0);
     let cols = cols.max(1);
-    (best.0, best.1 / cols, best.1 % cols)
+    (best, at / cols, at % cols)
 }
 
-/// The centre of mass (row, col, fractional) of a row-major field's non-negative `weights`;
-/// `None` when they sum to nothing.
-pub fn centroid(weights: &[f32], cols: usize) -> Option<(f32, f32)> {
+/// The centre of mass (row, col, fractional) of the non-negative `weights` of a row-major
+/// field within `radius` cells (a square) of `(row, col)`: the place of the peak there, not
+/// pulled towards another one elsewhere. `None` when they sum to nothing.
+pub fn centroid_near(
+    weights: &[f32],
+    cols: usize,
+    (row, col): (usize, usize),
+    radius: usize,
+) -> Option<(f32, f32)> {
     let cols = cols.max(1);
-    let (mut total, mut rows_sum, mut cols_sum) = (0.0f64, 0.0f64, 0.0f64);
-    for (r, row) in weights.chunks(cols).enumerate() {
-        let mut row_total = 0.0f32;
-        let mut row_cols = 0.0f32;
-        for (c, &w) in row.iter().enumerate() {
-            let w = if w > 0.0 { w } else { 0.0 };
+    let rows = weights.len() / cols;
+    let (r0, r1) = (row.saturating_sub(radius), (row + radius + 1).min(rows));
+    let (c0, c1) = (col.saturating_sub(radius), (col + radius + 1).min(cols));
+    let (mut total, mut rows_sum, mut cols_sum) = (0.0f32, 0.0f32, 0.0f32);
+    for r in r0..r1 {
+        let (mut row_total, mut row_cols) = (0.0f32, 0.0f32);
+        for (c, &w) in weights[r * cols + c0..r * cols + c1].iter().enumerate() {
+            let w = w.max(0.0);
             row_total += w;
-            row_cols += w * c as f32;
+            row_cols += w * (c0 + c) as f32;
         }
-        total += f64::from(row_total);
-        rows_sum += f64::from(row_total) * r as f64;
-        cols_sum += f64::from(row_cols);
+        total += row_total;
+        rows_sum += row_total * r as f32;
+        cols_sum += row_cols;
     }
-    (total > 0.0).then(|| ((rows_sum / total) as f32, (cols_sum / total) as f32))
+    (total > 0.0).then(|| (rows_sum / total, cols_sum / total))
+}
+
+/// How far from a field's maximum its peak's centroid looks: three excitation widths (cells).
+pub fn centroid_reach(field: &bica_neural::field::FieldParams) -> usize {
+    (3.0 * field.kernel.excitation.sigma).ceil().max(1.0) as usize
 }
 
 #[cfg(test)]
@@ -132,14 +161,30 @@ mod tests {
     }
 
     #[test]
-    fn the_centroid_weighs_the_positive_cells() {
+    fn the_peak_is_found_in_long_fields_too() {
+        // past the lanes, with a remainder, a tie (the first wins) and NaNs
+        let mut f: Vec<f32> = (0..1003).map(|i| (i % 7) as f32).collect();
+        f[500] = 9.0;
+        f[900] = 9.0;
+        f[3] = f32::NAN;
+        assert_eq!(peak(&f, 10), (9.0, 50, 0));
+        f[1002] = 10.0;
+        assert_eq!(peak(&f, 10), (10.0, 100, 2));
+        assert_eq!(peak(&[f32::NAN; 3], 3).0, f32::NEG_INFINITY);
+    }
+
+    #[test]
+    fn the_centroid_weighs_the_positive_cells_near_the_peak() {
         // 2 x 3: weight 1 at (0, 0), 3 at (1, 2), negatives ignored
         let w = [1.0, -5.0, 0.0, 0.0, 0.0, 3.0];
-        let (r, c) = centroid(&w, 3).unwrap();
+        let (r, c) = centroid_near(&w, 3, (1, 2), 5).unwrap();
         assert!(
             (r - 0.75).abs() < 1e-6 && (c - 1.5).abs() < 1e-6,
             "{r}, {c}"
         );
-        assert_eq!(centroid(&[0.0, -1.0], 2), None);
+        // a radius of 0 sees the peak's cell alone; a radius of 1 leaves out (0, 0)
+        assert_eq!(centroid_near(&w, 3, (1, 2), 0), Some((1.0, 2.0)));
+        assert_eq!(centroid_near(&w, 3, (1, 2), 1), Some((1.0, 2.0)));
+        assert_eq!(centroid_near(&[0.0, -1.0], 2, (0, 0), 3), None);
     }
 }

@@ -12,7 +12,7 @@ fn events_and_ticks_do_not_allocate() {
     let event = |k: usize| Event {
         response_time_s: 0.5 + (k % 4) as f32,
         gesture_error: 2.0 + 10.0 * (k % 3) as f32,
-        correct: k % 2 == 0,
+        correct: k.is_multiple_of(2),
     };
     // warm up: the first events and a choice
     s.perceive(&event(0));
