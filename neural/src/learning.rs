@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ParamError, check};
+use crate::error::{ParamError, check, check_finite};
 use crate::noise::{self, Rng};
 
 /// Δw = -alpha dE/dw for every weight (eq 2.24).
@@ -149,6 +149,27 @@ impl Som {
     /// The weight vector (prototype) of unit `i`; panics if `i` is not a unit.
     pub fn prototype(&self, i: usize) -> &[f64] {
         self.unit(i)
+    }
+
+    /// All prototypes, unit after unit (for saving the map).
+    pub fn prototypes(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Replaces all prototypes (a saved map); refused unless there are units x dim finite
+    /// values.
+    pub fn set_prototypes(&mut self, weights: &[f64]) -> Result<(), ParamError> {
+        let n = self.weights.len();
+        check(
+            "som",
+            "prototypes",
+            weights.len() as f64,
+            weights.len() == n,
+            "units x dim values",
+        )?;
+        check_finite("som", "prototypes", weights)?;
+        self.weights.copy_from_slice(weights);
+        Ok(())
     }
 
     /// Index of the best-matching unit (nearest weight vector) for `x`.

@@ -270,6 +270,11 @@ impl Amygdala {
         &self.field
     }
 
+    /// Cells along each axis of the plane.
+    pub fn cells(&self) -> usize {
+        self.params.cells
+    }
+
     /// The emotional memory, one gain per cell (row-major, arousal rows).
     pub fn memory(&self) -> &[f32] {
         &self.memory

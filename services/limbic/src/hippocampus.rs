@@ -284,6 +284,23 @@ impl Hippocampus {
         self.state
     }
 
+    /// The map's prototypes, unit after unit (the episodic memory).
+    pub fn prototypes(&self) -> &[f64] {
+        self.som.prototypes()
+    }
+
+    /// Replaces the map's prototypes (from a saved file).
+    pub fn set_prototypes(&mut self, weights: &[f64]) -> Result<(), ConfigError> {
+        self.som
+            .set_prototypes(weights)
+            .map_err(|e| ConfigError::new("hippocampus", "som", e.to_string()))
+    }
+
+    /// The map's shape: units, and the dimension of each prototype.
+    pub fn map_shape(&self) -> (usize, usize) {
+        (self.params.som_units, self.params.cells)
+    }
+
     /// The short-term and long-term fields (for snapshots).
     pub fn fields(&self) -> (&NeuralField, &NeuralField) {
         (&self.short_term, &self.long_term)

@@ -11,6 +11,7 @@ pub mod emotion;
 pub mod equations;
 pub mod error;
 pub mod hippocampus;
+pub mod memory;
 pub mod plane;
 pub mod system;
 pub mod tissue;

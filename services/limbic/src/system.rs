@@ -7,9 +7,11 @@
 use serde::{Deserialize, Serialize};
 
 use crate::amygdala::{Amygdala, AmygdalaParams, AmygdalaState};
+use crate::basal_ganglia::ProceduralMemory;
 use crate::basal_ganglia::{BasalGanglia, BasalGangliaParams, Decision};
 use crate::error::ConfigError;
 use crate::hippocampus::{Hippocampus, HippocampusParams, HippocampusState};
+use crate::memory::{Memories, MemoryError};
 use crate::tissue::{Tissue, TissueParams, TissueState};
 
 /// The limbic system's parameters: one table per region.
@@ -136,6 +138,43 @@ impl LimbicSystem {
         (self.events, self.refused)
     }
 
+    /// Empty memories shaped for this system (a buffer for [`Self::copy_memories`]).
+    pub fn empty_memories(&self) -> Memories {
+        let (units, dim) = self.hippocampus.map_shape();
+        Memories::empty(self.amygdala.cells(), units, dim)
+    }
+
+    /// Copies the three memories into `into` (shaped by [`Self::empty_memories`]), without
+    /// allocating: the loop thread can do it and hand the buffer to a writer.
+    pub fn copy_memories(&self, into: &mut Memories) {
+        into.procedural = *self.basal_ganglia.memory().values();
+        into.emotional.copy_from_slice(self.amygdala.memory());
+        into.episodic.copy_from_slice(self.hippocampus.prototypes());
+    }
+
+    /// Restores the three memories (loaded from `path`): refused, and nothing changed, unless
+    /// they fit this system's shapes and hold sound values.
+    pub fn restore(&mut self, m: &Memories, path: &std::path::Path) -> Result<(), MemoryError> {
+        let (units, dim) = self.hippocampus.map_shape();
+        m.check_shape(self.amygdala.cells(), units, dim, path)?;
+        let mismatch = |e: ConfigError| MemoryError::Mismatch {
+            path: path.to_owned(),
+            why: e.to_string(),
+        };
+        let procedural = ProceduralMemory::from_values(m.procedural).map_err(mismatch)?;
+        // all or nothing: the amygdala's old gains come back if the map refuses
+        let old = self.amygdala.memory().to_vec();
+        self.amygdala.set_memory(&m.emotional).map_err(mismatch)?;
+        if let Err(e) = self.hippocampus.set_prototypes(&m.episodic) {
+            self.amygdala
+                .set_memory(&old)
+                .expect("the gains it held a moment ago");
+            return Err(mismatch(e));
+        }
+        self.basal_ganglia.set_memory(procedural);
+        Ok(())
+    }
+
     /// The amygdala.
     pub fn amygdala(&self) -> &Amygdala {
         &self.amygdala
@@ -226,6 +265,37 @@ mod tests {
         );
         // the tissue followed: rates and potentials are numbers
         assert!(t.tissue.rates_hz.iter().all(|r| r.is_finite() && *r >= 0.0));
+    }
+
+    #[test]
+    fn memories_copied_out_restore_into_a_fresh_system() {
+        let mut s = LimbicSystem::new(LimbicParams::default()).unwrap();
+        let good = Event {
+            response_time_s: 0.5,
+            gesture_error: 2.0,
+            correct: true,
+        };
+        play(&mut s, 6, good);
+        let mut saved = s.empty_memories();
+        s.copy_memories(&mut saved);
+        assert!(saved.emotional.iter().any(|&g| g > 0.0));
+        assert!(saved.procedural.iter().flatten().any(|&v| v != 0.0));
+        let mut fresh = LimbicSystem::new(LimbicParams::default()).unwrap();
+        let path = std::path::Path::new("limbic.mem");
+        fresh.restore(&saved, path).unwrap();
+        let mut again = fresh.empty_memories();
+        fresh.copy_memories(&mut again);
+        assert_eq!(again, saved);
+        // a memory out of the amygdala's range is refused, and nothing changes
+        let mut bad = saved.clone();
+        bad.emotional[0] = 5.0;
+        bad.procedural[0][0] = 123.0;
+        let mut other = LimbicSystem::new(LimbicParams::default()).unwrap();
+        assert!(other.restore(&bad, path).is_err());
+        let mut untouched = other.empty_memories();
+        other.copy_memories(&mut untouched);
+        assert_eq!(untouched.procedural, [[0.0; 7]; 4]);
+        assert!(untouched.emotional.iter().all(|&g| g == 0.0));
     }
 
     #[test]

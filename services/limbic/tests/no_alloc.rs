@@ -1,4 +1,5 @@
-//! The limbic tick and the handling of an event never allocate (a counting global allocator).
+//! The limbic tick, the handling of an event and the copy of the memories for saving never
+//! allocate (a counting global allocator).
 
 use bica_alloc_count::allocations;
 use bica_limbic::system::{Event, LimbicParams, LimbicSystem};
@@ -20,14 +21,16 @@ fn events_and_ticks_do_not_allocate() {
         s.step(1.0);
     }
     let mut decided = 0;
+    let mut memories = s.empty_memories();
     let n = allocations(|| {
         for k in 1..40 {
             s.perceive(&event(k));
             for _ in 0..350 {
                 decided += usize::from(s.step(1.0).decided_now);
             }
+            s.copy_memories(&mut memories);
         }
     });
-    assert_eq!(n, 0, "allocations in 39 events and their ticks");
+    assert_eq!(n, 0, "allocations in 39 events, their ticks and memory copies");
     assert_eq!(decided, 39, "every event led to a choice");
 }
