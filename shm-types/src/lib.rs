@@ -18,7 +18,7 @@ pub use fixed_str::FixedStr;
 pub use header::{Frame, FrameHeader, HeaderError};
 pub use health::{DaemonState, HealthFrame, LatencySummary};
 pub use kinect::KinectFrame;
-pub use limbic::{ActionSelection, LimbicState};
+pub use limbic::{ActionSelection, LINE_SNAPSHOT, LimbicState, PLANE_SNAPSHOT};
 pub use percept::PerceptFrame;
 pub use servo::{ServoCommands, ServoStates};
 
