@@ -58,7 +58,17 @@ pub struct PerceptFrame {
     pub pointing_error: [f32; 2],
     /// Windowed performance p (eq 3.4).
     pub performance: f32,
+    /// Number of the partner's latest answer (its gesture, error, response time and TF bit are
+    /// the fields above); it grows by one per answer, 0 before the first. A consumer that sees
+    /// it change has a new event; repeated frames of one answer carry the same number.
+    pub answer: u32,
+    /// 1 when a face is in view (peek-a-boo), else 0.
+    pub face_present: u32,
+    /// The object the partner attends to (index into `objects`), or [`NONE`].
+    pub attention_object: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
 }
-crate::impl_frame!(PerceptFrame, "bica.PerceptFrame", 1);
+crate::impl_frame!(PerceptFrame, "bica.PerceptFrame", 2);
 crate::assert_frame_size!(ObjectPercept, 48);
-crate::assert_frame_size!(PerceptFrame, 32 + 8 + 8 * 48 + 48);
+crate::assert_frame_size!(PerceptFrame, 32 + 8 + 8 * 48 + 64);
