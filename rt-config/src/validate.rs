@@ -299,6 +299,10 @@ mod tests {
     #[test]
     fn start_order_follows_after() {
         let c = load_str("t.toml", "[daemons.b]\nperiod_us = 1000\nafter = [\"kinect\"]\n[daemons.a]\nperiod_us = 1000\nafter = [\"b\"]\n").unwrap();
-        assert_eq!(c.start_order(), ["kinect", "b", "a"]);
+        // the embedded defaults' daemons come along; only the dependencies fix an order
+        let order = c.start_order();
+        let at = |name: &str| order.iter().position(|d| d == name).expect("listed");
+        assert!(at("kinect") < at("b") && at("b") < at("a"), "{order:?}");
+        assert_eq!(order.len(), 4, "{order:?}");
     }
 }

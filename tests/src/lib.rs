@@ -60,12 +60,14 @@ impl System {
         }
     }
 
-    /// `bica --config <file> <args>` with stdout and stderr captured.
+    /// `bica --config <file> <args>` with stdout and stderr captured; state (the limbic
+    /// memories) kept in the test's own directory.
     pub fn bica(&self, args: &[&str]) -> Command {
         let mut c = Command::new(bin("bica"));
         c.arg("--config")
             .arg(&self.config_file)
             .args(args)
+            .env("XDG_STATE_HOME", self.dir.join("state"))
             .stdin(Stdio::null());
         c
     }
@@ -82,6 +84,7 @@ impl System {
             .arg(&self.config_file)
             .arg("--name")
             .arg(name)
+            .env("XDG_STATE_HOME", self.dir.join("state"))
             .stdin(Stdio::null());
         Proc::spawn(c)
     }

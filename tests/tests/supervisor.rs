@@ -130,7 +130,12 @@ fn sigterm_stops_every_daemon_in_reverse_start_order() {
 
 #[test]
 fn a_second_run_after_a_crashed_one_starts_cleanly() {
-    let sys = System::new("crash", FAST);
+    // The Kinect daemon alone: another live daemon on the shared health service would clean
+    // up the dead node itself, before the second run can show that it does.
+    let sys = System::new(
+        "crash",
+        &format!("{FAST}[daemons.limbic]\nenabled = false\n"),
+    );
     let mut crashed = sys.supervisor();
     let kinect = crashed.wait_json("kinect started", SOON, |v| is(v, "started", "kinect"));
     crashed.wait_json("kinect running", SOON, |v| running(v, &["kinect"]));

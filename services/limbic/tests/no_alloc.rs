@@ -31,6 +31,9 @@ fn events_and_ticks_do_not_allocate() {
             s.copy_memories(&mut memories);
         }
     });
-    assert_eq!(n, 0, "allocations in 39 events, their ticks and memory copies");
+    assert_eq!(
+        n, 0,
+        "allocations in 39 events, their ticks and memory copies"
+    );
     assert_eq!(decided, 39, "every event led to a choice");
 }
