@@ -19,7 +19,7 @@ enum Mode {
     Watch(FrameSubscriber<KinectFrame>),
     /// Publishes percepts with a new answer every `every_ns`.
     Percepts {
-        frames: FramePublisher<PerceptFrame>,
+        frames: Box<FramePublisher<PerceptFrame>>,
         every_ns: u64,
         next_ns: u64,
         answer: u32,
@@ -101,7 +101,7 @@ fn main() -> ExitCode {
             }
             let mode = if percepts {
                 Mode::Percepts {
-                    frames: setup.ipc.publisher(setup.config.stream("percept")?)?,
+                    frames: Box::new(setup.ipc.publisher(setup.config.stream("percept")?)?),
                     every_ns: every_ms * 1_000_000,
                     next_ns: 0,
                     answer: 0,
