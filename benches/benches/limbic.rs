@@ -10,7 +10,7 @@ fn limbic(c: &mut Criterion) {
     let event = |k: u32| Event {
         response_time_s: 0.5 + (k % 4) as f32,
         gesture_error: 2.0 + 10.0 * (k % 3) as f32,
-        correct: k % 3 != 0,
+        correct: !k.is_multiple_of(3),
     };
     // a session under way: memories and peaks formed
     for k in 0..20 {
