@@ -13,14 +13,14 @@ use serde::{Deserialize, Serialize};
 use crate::emotion::{Emotion, EmotionRegions};
 use crate::equations::{amygdala_reward, arousal, valence};
 use crate::error::ConfigError;
-use crate::plane::{Axis, centroid_near, centroid_reach, peak};
+use crate::plane::{Axis, centroid_near, centroid_reach, peak, scaled_preset};
 
 /// The amygdala's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AmygdalaParams {
     /// Cells along each axis of the plane [-1, 1]^2 (arousal up the rows, valence along the
-    /// columns).
+    /// columns). The field's kernel widths are in cells: scale them with it.
     pub cells: usize,
     /// The field's dynamics (time in ms); its rows, columns and border are set here: `cells`
     /// each way, zero borders (the plane is bounded).
@@ -49,8 +49,10 @@ pub struct AmygdalaParams {
 impl Default for AmygdalaParams {
     fn default() -> Self {
         Self {
-            cells: 101,
-            field: FieldParams::detection(),
+            // 61 x 61: the plane in steps of 1/30; a 101-cell plane costs 2.7 times as much
+            // and misses the 1 ms loop's deadline on a 2-core machine (see the README)
+            cells: 61,
+            field: scaled_preset(FieldParams::detection(), 61),
             input_amplitude: 7.0,
             input_sigma: 0.1,
             appraisal_tau_ms: 600.0,
@@ -364,7 +366,7 @@ mod tests {
         assert!(s.reward < 0.5, "{s:?}");
         // a travelling packet: the peak never leaps more than a few cells in one ms, it stays
         // a peak on the way, and it passes through the middle of the plane
-        let step = 2.0 / 100.0;
+        let step = 2.0 / (a.cells() - 1) as f32;
         let leap = path
             .windows(2)
             .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
@@ -381,9 +383,9 @@ mod tests {
     fn rewarded_states_raise_the_emotional_memory_there() {
         let mut a = Amygdala::new(AmygdalaParams::default()).unwrap();
         session(&mut a, 6, 400, 0.5, 2.0);
-        let n = 101;
+        let n = a.cells();
         let at = |a: &Amygdala, arousal: f32, valence: f32| {
-            let cell = |x: f32| ((x + 1.0) / 2.0 * 100.0).round() as usize;
+            let cell = |x: f32| ((x + 1.0) / 2.0 * (n - 1) as f32).round() as usize;
             a.memory()[cell(arousal) * n + cell(valence)]
         };
         let s = a.state();

@@ -15,13 +15,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::equations::{ActionSet, BgState, Gesture, action_set, bg_reward, bg_state};
 use crate::error::ConfigError;
-use crate::plane::{Axis, centroid_near, centroid_reach, peak};
+use crate::plane::{Axis, centroid_near, centroid_reach, peak, scaled_preset};
 
 /// The basal ganglia's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BasalGangliaParams {
-    /// Cells along each axis of the plane.
+    /// Cells along each axis of the plane (the field's kernel widths are in cells: scale them
+    /// with it).
     pub cells: usize,
     /// The field's dynamics (time in ms; size and border set here: `cells` each way, zero).
     pub field: FieldParams,
@@ -56,8 +57,8 @@ pub struct BasalGangliaParams {
 impl Default for BasalGangliaParams {
     fn default() -> Self {
         Self {
-            cells: 101,
-            field: FieldParams::detection(),
+            cells: 61,
+            field: scaled_preset(FieldParams::detection(), 61),
             reward_max: 4.0,
             input_amplitude: 7.0,
             input_sigma_reward: 0.2,

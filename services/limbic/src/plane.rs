@@ -115,6 +115,20 @@ pub fn centroid_near(
     (total > 0.0).then(|| (rows_sum / total, cols_sum / total))
 }
 
+/// A COSIVINA preset (made for a 100-cell field: kernel widths 5 and 10 cells) with its kernel
+/// widths scaled to a field of `cells` cells per axis, so that a plane keeps the same interaction
+/// widths in its own units whatever its resolution.
+pub fn scaled_preset(
+    preset: bica_neural::field::FieldParams,
+    cells: usize,
+) -> bica_neural::field::FieldParams {
+    let k = (cells.max(2) - 1) as f32 / 100.0;
+    let mut p = preset;
+    p.kernel.excitation.sigma *= k;
+    p.kernel.inhibition.sigma *= k;
+    p
+}
+
 /// How far from a field's maximum its peak's centroid looks: three excitation widths (cells).
 pub fn centroid_reach(field: &bica_neural::field::FieldParams) -> usize {
     (3.0 * field.kernel.excitation.sigma).ceil().max(1.0) as usize
