@@ -2,12 +2,15 @@
 //!
 //! - [`ticks`]: the tick-latency harness behind `bica bench ticks` (the cyclictest method: a loop
 //!   under the runtime next to a bare `clock_nanosleep` loop, under load, in one run).
+//! - [`limbic`]: the limbic deadline harness behind `bica bench limbic` (the limbic tick at
+//!   1 kHz under the runtime's loop, fed a scripted session, under the same load).
 //! - [`load`]: the harness's second process, publishing Kinect-sized and 64 B frames at 30 Hz and
 //!   burning CPU.
 //! - [`hgrm`]: HdrHistogram's percentile-distribution text format.
 //! - [`plot`]: the latency picture.
 
 pub mod hgrm;
+pub mod limbic;
 pub mod load;
 pub mod plot;
 pub mod probe;

@@ -68,7 +68,7 @@ pub struct Figures {
 }
 
 impl Figures {
-    fn of(h: &Histogram<u64>) -> Self {
+    pub(crate) fn of(h: &Histogram<u64>) -> Self {
         let us = |q: f64| {
             if h.is_empty() {
                 0.0
@@ -196,7 +196,7 @@ pub fn run(
         .map_err(|e: String| anyhow!(e))?;
 
     // 2. The load process.
-    let mut load = spawn_load(config_file, args, &prefix)?;
+    let mut load = spawn_load(config_file, args.seconds, args.burn_percent, &prefix)?;
     std::thread::sleep(Duration::from_millis(300));
 
     // 3. Both loops, on one CPU, half a period apart.
@@ -469,7 +469,13 @@ fn print_report(r: &Report, runtime: &Histogram<u64>, baseline: &Histogram<u64>)
     println!("files: {}", r.files.join(", "));
 }
 
-fn spawn_load(config_file: Option<&Path>, args: &TicksArgs, prefix: &str) -> anyhow::Result<Child> {
+/// Starts the load process for `seconds` (plus one) at `burn_percent`.
+pub(crate) fn spawn_load(
+    config_file: Option<&Path>,
+    seconds: f64,
+    burn_percent: u8,
+    prefix: &str,
+) -> anyhow::Result<Child> {
     let exe = std::env::current_exe().context("locating the bica binary")?;
     let mut cmd = Command::new(exe);
     if let Some(f) = config_file {
@@ -477,13 +483,14 @@ fn spawn_load(config_file: Option<&Path>, args: &TicksArgs, prefix: &str) -> any
     }
     cmd.args(["bench", "load", "--prefix", prefix])
         .arg("--seconds")
-        .arg(format!("{}", args.seconds + 1.0))
+        .arg(format!("{}", seconds + 1.0))
         .arg("--burn-percent")
-        .arg(args.burn_percent.to_string());
+        .arg(burn_percent.to_string());
     cmd.spawn().context("starting the load process")
 }
 
-fn finish_load(child: &mut Child, grace: Duration) -> String {
+/// Waits for the load process to end (stopping it after `grace`); how it ended.
+pub(crate) fn finish_load(child: &mut Child, grace: Duration) -> String {
     let until = Instant::now() + grace;
     loop {
         match child.try_wait() {

@@ -73,7 +73,10 @@ enum BenchCommand {
     /// another process publishes 1.5 MB frames at 30 Hz and burns CPU; plus cross-process
     /// transport latency of a 64 B and a 1.5 MB frame.
     Ticks(bica_bench::ticks::TicksArgs),
-    /// The harness's load process (started by `bench ticks`).
+    /// Limbic deadline harness: the limbic system's tick in a 1 kHz SCHED_FIFO loop, fed a
+    /// scripted session of answers, under the same load; execution-time and wake-up histograms.
+    Limbic(bica_bench::limbic::LimbicArgs),
+    /// The harness's load process (started by `bench ticks` and `bench limbic`).
     #[command(hide = true)]
     Load(bica_bench::load::LoadArgs),
 }
@@ -146,6 +149,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         } => {
             let config = load_config(cli.config.as_deref())?;
             bica_bench::ticks::run(&config, cli.config.as_deref(), &args)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench {
+            command: BenchCommand::Limbic(args),
+        } => {
+            // the configuration is checked here; the load process reads it
+            load_config(cli.config.as_deref())?;
+            bica_bench::limbic::run(cli.config.as_deref(), &args)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Bench {

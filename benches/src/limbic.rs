@@ -1,0 +1,238 @@
+//! The limbic deadline harness (`bica bench limbic`): the limbic system's tick under the
+//! runtime's periodic loop at 1 kHz (SCHED_FIFO, pinned to one CPU, memory locked), fed a
+//! scripted session (alternating runs of ten fast, accurate answers and ten slow, wrong ones),
+//! while the load process publishes 1.5 MB frames at 30 Hz and burns CPU on every core, as the
+//! perception daemon will. It records the execution time of every tick (what the deadline
+//! monitor sees) and the wake-up latency.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, anyhow};
+use serde::Serialize;
+
+use bica_limbic::system::{Event, LimbicParams, LimbicSystem};
+use bica_rt_config::{DaemonConfig, OverrunPolicy, RtOutcome, SchedPolicy};
+use bica_runtime::clock::now_ns;
+use bica_runtime::periodic::{LiveCounters, PeriodicLoop};
+use bica_runtime::stats::{TickStats, stats_channel};
+
+use crate::ticks::{Figures, finish_load, spawn_load};
+
+/// Options of `bica bench limbic`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct LimbicArgs {
+    /// Length of the measurement.
+    #[arg(long, default_value_t = 20.0)]
+    pub seconds: f64,
+    /// SCHED_FIFO priority of the loop (1-99); without the privilege it runs SCHED_OTHER.
+    #[arg(long, default_value_t = 80)]
+    pub priority: u8,
+    /// CPU the loop is pinned to (default: the last one).
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Share of each core the load process keeps busy, 0-100.
+    #[arg(long, default_value_t = 50)]
+    pub burn_percent: u8,
+    /// A new answer every this many milliseconds.
+    #[arg(long, default_value_t = 400)]
+    pub answer_every_ms: u64,
+    /// Directory for exec.hgrm, wake.hgrm and report.json.
+    #[arg(long, default_value = "target/bench-limbic")]
+    pub out: PathBuf,
+    /// Print the report as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What one run measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct LimbicReport {
+    pub seconds: f64,
+    pub cpu: usize,
+    pub fifo: bool,
+    pub answers: u64,
+    /// Execution time per tick.
+    pub exec: Figures,
+    /// Wake-up latency per tick.
+    pub wake: Figures,
+    pub deadline_misses: u64,
+    pub missed_periods: u64,
+    pub load_exit: String,
+    pub files: Vec<String>,
+}
+
+/// The `k`-th answer of the script: runs of ten good answers, then ten poor ones.
+fn answer(k: u64) -> Event {
+    if (k / 10).is_multiple_of(2) {
+        Event {
+            response_time_s: 0.5,
+            gesture_error: 2.0,
+            correct: true,
+        }
+    } else {
+        Event {
+            response_time_s: 5.0,
+            gesture_error: 50.0,
+            correct: false,
+        }
+    }
+}
+
+/// Runs the harness and prints its report; `config_file` goes to the load process.
+pub fn run(config_file: Option<&Path>, args: &LimbicArgs) -> anyhow::Result<LimbicReport> {
+    if !(args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 3600.0) {
+        anyhow::bail!("--seconds must be within (0, 3600], got {}", args.seconds);
+    }
+    if !(1..=99).contains(&args.priority) {
+        anyhow::bail!("--priority must be within 1..=99, got {}", args.priority);
+    }
+    if args.answer_every_ms == 0 {
+        anyhow::bail!("--answer-every-ms must be at least 1");
+    }
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cpu = args.cpu.unwrap_or(cpus - 1);
+    if cpu >= cpus {
+        anyhow::bail!(
+            "--cpu {cpu} does not exist (this machine has {cpus} CPUs: 0..={})",
+            cpus - 1
+        );
+    }
+    let period = 1_000_000u64;
+    let loop_cfg = DaemonConfig {
+        cpus: vec![cpu],
+        sched: SchedPolicy::Fifo,
+        priority: args.priority,
+        lock_memory: true,
+        ..DaemonConfig::new(period / 1_000)
+    };
+    let mut outcome = RtOutcome::default();
+    bica_rt_config::lock_memory(&loop_cfg, &mut outcome);
+
+    let prefix = format!("bicalimbic{}_", std::process::id());
+    let mut load = spawn_load(config_file, args.seconds, args.burn_percent, &prefix)?;
+    std::thread::sleep(Duration::from_millis(300));
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let live = Arc::new(LiveCounters::default());
+    let (stats_tx, stats_rx) = stats_channel();
+    let (events_tx, _events_rx) = crossbeam_channel::bounded(1024);
+    let every = args.answer_every_ms;
+    let looped = {
+        let (cfg, stop, live) = (loop_cfg.clone(), stop.clone(), live.clone());
+        std::thread::Builder::new().name("rt-limbic".into()).spawn(
+            move || -> anyhow::Result<(u64, RtOutcome)> {
+                let mut outcome = RtOutcome::default();
+                bica_rt_config::apply_thread_settings(&cfg, &mut outcome);
+                bica_rt_config::prefault_stack(256 * 1024);
+                let mut system = LimbicSystem::new(LimbicParams::default())?;
+                let mut l = PeriodicLoop::new(
+                    period,
+                    period,
+                    OverrunPolicy::Skip,
+                    50_000_000,
+                    stats_tx,
+                    events_tx,
+                    live,
+                    stop,
+                );
+                let mut answers = 0u64;
+                l.run::<std::convert::Infallible>(now_ns() + 50_000_000, |t| {
+                    if t.index.is_multiple_of(every) {
+                        system.perceive(&answer(answers));
+                        answers += 1;
+                    }
+                    std::hint::black_box(system.step(1.0));
+                    Ok(())
+                })
+                .map_err(|e| anyhow!("{e}"))?;
+                Ok((answers, outcome))
+            },
+        )?
+    };
+
+    let mut stats = TickStats::new();
+    let began = Instant::now();
+    let mut last = Instant::now();
+    while began.elapsed() < Duration::from_secs_f64(args.seconds) {
+        std::thread::sleep(Duration::from_millis(50));
+        stats_rx.drain_into(&mut stats);
+        if !args.json && last.elapsed() >= Duration::from_secs(5) {
+            last = Instant::now();
+            eprintln!(
+                "bench limbic: {:>4.0}/{:.0} s, {} ticks",
+                began.elapsed().as_secs_f64(),
+                args.seconds,
+                stats.ticks
+            );
+        }
+    }
+    stop.store(true, Ordering::Relaxed);
+    let (answers, loop_outcome) = looped
+        .join()
+        .map_err(|_| anyhow!("the limbic loop panicked"))??;
+    stats_rx.drain_into(&mut stats);
+    let load_exit = finish_load(&mut load, Duration::from_secs(5));
+    if let Some(w) = loop_outcome.warning() {
+        tracing::warn!("{w}");
+    }
+
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let mut files = Vec::new();
+    for (name, h) in [("exec", &stats.exec), ("wake", &stats.wake)] {
+        let path = args.out.join(format!("{name}.hgrm"));
+        std::fs::write(&path, crate::hgrm::percentile_distribution(h))
+            .with_context(|| format!("writing {}", path.display()))?;
+        files.push(path.display().to_string());
+    }
+    let report = LimbicReport {
+        seconds: args.seconds,
+        cpu,
+        fifo: loop_outcome.fifo,
+        answers,
+        exec: Figures::of(&stats.exec),
+        wake: Figures::of(&stats.wake),
+        deadline_misses: stats.misses,
+        missed_periods: stats.missed_periods,
+        load_exit,
+        files,
+    };
+    let json_path = args.out.join("report.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&report)?)
+        .with_context(|| format!("writing {}", json_path.display()))?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        let row = |name: &str, f: &Figures| {
+            println!(
+                "{name:<10} {:>8} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
+                f.count, f.p50_us, f.p90_us, f.p99_us, f.p999_us, f.max_us
+            )
+        };
+        println!(
+            "limbic tick at 1 kHz on CPU {cpu} ({}), {answers} answers, load: {}",
+            if report.fifo {
+                "SCHED_FIFO"
+            } else {
+                "SCHED_OTHER"
+            },
+            report.load_exit
+        );
+        println!(
+            "{:<10} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9}",
+            "us", "ticks", "p50", "p90", "p99", "p99.9", "max"
+        );
+        row("execution", &report.exec);
+        row("wake-up", &report.wake);
+        println!(
+            "deadline misses {}, skipped periods {}; histograms in {}",
+            report.deadline_misses,
+            report.missed_periods,
+            args.out.display()
+        );
+    }
+    Ok(report)
+}
