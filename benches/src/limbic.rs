@@ -36,6 +36,9 @@ pub struct LimbicArgs {
     /// Share of each core the load process keeps busy, 0-100.
     #[arg(long, default_value_t = 50)]
     pub burn_percent: u8,
+    /// Limbic model parameters (TOML over the defaults, as the daemon's `--params`).
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
     /// A new answer every this many milliseconds.
     #[arg(long, default_value_t = 400)]
     pub answer_every_ms: u64,
@@ -100,6 +103,12 @@ pub fn run(config_file: Option<&Path>, args: &LimbicArgs) -> anyhow::Result<Limb
             cpus - 1
         );
     }
+    let params = match &args.params {
+        Some(p) => LimbicParams::from_file(p)?,
+        None => LimbicParams::default(),
+    };
+    // built here, so that a bad value is refused before anything starts
+    let system = LimbicSystem::new(params)?;
     let period = 1_000_000u64;
     let loop_cfg = DaemonConfig {
         cpus: vec![cpu],
@@ -127,7 +136,7 @@ pub fn run(config_file: Option<&Path>, args: &LimbicArgs) -> anyhow::Result<Limb
                 let mut outcome = RtOutcome::default();
                 bica_rt_config::apply_thread_settings(&cfg, &mut outcome);
                 bica_rt_config::prefault_stack(256 * 1024);
-                let mut system = LimbicSystem::new(LimbicParams::default())?;
+                let mut system = system;
                 let mut l = PeriodicLoop::new(
                     period,
                     period,

@@ -17,7 +17,7 @@ use crate::integrate::rk4;
 
 /// Parameters; the defaults are Jansen & Rit's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct JansenRitParams {
     /// Excitatory synaptic gain A (mV).
     pub a_gain: f64,

@@ -13,7 +13,7 @@ use crate::noise::{self, Rng};
 
 /// Parameters of the network; the defaults are the paper's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct NetworkParams {
     /// Excitatory neurons (regular spiking to chattering).
     pub excitatory: usize,

@@ -27,6 +27,7 @@ use separable::SeparableConv;
 
 /// A Gaussian component of the lateral kernel.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Gaussian {
     /// Strength (of the normalised Gaussian when `normalized`, else of its peak).
     pub amplitude: f32,
@@ -36,7 +37,7 @@ pub struct Gaussian {
 
 /// The lateral interaction kernel w (eq 2.22) and the global term.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct KernelParams {
     /// Local excitation (amplitude >= 0).
     pub excitation: Gaussian,
@@ -97,7 +98,7 @@ pub enum Method {
 
 /// A field's parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct FieldParams {
     /// Rows (1 for a 1-D field).
     pub rows: usize,

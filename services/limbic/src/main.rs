@@ -52,17 +52,12 @@ fn default_memory_path() -> PathBuf {
     state.join("bica").join("limbic.mem")
 }
 
-/// The model's parameters from `path` over the defaults; every unknown key is refused by name.
+/// The model's parameters from `path` over the defaults, or the defaults.
 fn load_params(path: Option<&Path>) -> anyhow::Result<LimbicParams> {
-    let Some(path) = path else {
-        return Ok(LimbicParams::default());
-    };
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading limbic parameters {}", path.display()))?;
-    let value: toml::Value =
-        toml::from_str(&text).with_context(|| format!("limbic parameters {}", path.display()))?;
-    serde_path_to_error::deserialize(value)
-        .with_context(|| format!("limbic parameters {}", path.display()))
+    Ok(match path {
+        Some(p) => LimbicParams::from_file(p)?,
+        None => LimbicParams::default(),
+    })
 }
 
 /// Saves memories off the loop thread: buffers go to the writer and come back to be reused.

@@ -28,6 +28,45 @@ pub struct LimbicParams {
     pub tissue: TissueParams,
 }
 
+/// Why a parameters file was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ParamsFileError {
+    /// It could not be read.
+    #[error("limbic parameters {path}: {source}")]
+    Read {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// It is not TOML, or holds an unknown key or a value of the wrong type.
+    #[error("limbic parameters {path}: {why}")]
+    Parse {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What is wrong, with the key's path.
+        why: String,
+    },
+}
+
+impl LimbicParams {
+    /// Parameters from a TOML file over the defaults (a file needs only what it changes);
+    /// every unknown key is refused by its path. The values are checked when the system is
+    /// built.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, ParamsFileError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ParamsFileError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        let parse = |why: String| ParamsFileError::Parse {
+            path: path.to_owned(),
+            why,
+        };
+        let value: toml::Value = toml::from_str(&text).map_err(|e| parse(e.to_string()))?;
+        serde_path_to_error::deserialize(value).map_err(|e| parse(e.to_string()))
+    }
+}
+
 /// One perceived event: the partner's answer to the robot's request.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Event {
@@ -296,6 +335,39 @@ mod tests {
         other.copy_memories(&mut untouched);
         assert_eq!(untouched.procedural, [[0.0; 7]; 4]);
         assert!(untouched.emotional.iter().all(|&g| g == 0.0));
+    }
+
+    #[test]
+    fn a_parameters_file_changes_only_what_it_names_and_refuses_unknown_keys() {
+        let dir = std::env::temp_dir().join(format!("bica-params-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("good.toml");
+        std::fs::write(
+            &good,
+            "[amygdala]\nadrenaline = 2.0\n[basal_ganglia]\nexploration = 0.0\n",
+        )
+        .unwrap();
+        let p = LimbicParams::from_file(&good).unwrap();
+        assert_eq!(p.amygdala.adrenaline, 2.0);
+        assert_eq!(p.basal_ganglia.exploration, 0.0);
+        assert_eq!(p.hippocampus, LimbicParams::default().hippocampus);
+        let bad = dir.join("bad.toml");
+        std::fs::write(&bad, "[amygdala]\nadrenalin = 2.0\n").unwrap();
+        let e = LimbicParams::from_file(&bad).unwrap_err().to_string();
+        assert!(e.contains("adrenalin") && e.contains("bad.toml"), "{e}");
+        // down in the neural library's parameters too
+        std::fs::write(
+            &bad,
+            "[basal_ganglia.field.kernel.excitation]\nsigm = 2.0\n",
+        )
+        .unwrap();
+        let e = LimbicParams::from_file(&bad).unwrap_err().to_string();
+        assert!(e.contains("basal_ganglia.field.kernel.excitation"), "{e}");
+        let e = LimbicParams::from_file(&dir.join("none.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("none.toml"), "{e}");
+        std::fs::remove_dir_all(dir).unwrap();
     }
 
     #[test]
