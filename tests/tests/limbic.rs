@@ -1,6 +1,7 @@
 //! `bica-limbic` under the supervisor with real processes: a scripted percept publisher (the
-//! fixture standing in for perception) feeds it, action selections come out, the loop survives
-//! the publisher's death, and a killed limbic daemon comes back with its memories.
+//! fixture standing in for perception) feeds it, action selections come out, `bica limbic watch`
+//! shows its state, the loop survives the publisher's death, and a killed limbic daemon comes
+//! back with its memories.
 
 use bica_shm_types::{ActionSelection, LimbicState};
 use bica_tests::{SOON, System, daemon_in, signal, wait_until};
@@ -62,6 +63,31 @@ fn the_limbic_daemon_chooses_actions_survives_its_input_and_keeps_its_memories()
     let before = last.unwrap();
     assert!(before.performance > 0.0, "{before:?}");
     assert!(before.reward_amygdala > 1.0, "{before:?}");
+
+    // `bica limbic watch` shows it: a line of state and the amygdala's peak drawn
+    let out = sys
+        .bica(&[
+            "limbic",
+            "watch",
+            "--count",
+            "1",
+            "--interval-ms",
+            "100",
+            "--map",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("events") && text.contains("rew_am"), "{text}");
+    assert!(
+        text.contains('@') || text.contains('%'),
+        "no peak drawn:\n{text}"
+    );
 
     // the percept publisher stalls (stopped, so that nobody restarts it yet): the loop goes
     // on ticking and the state reports the input ageing; then it dies, and still the loop goes on

@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 use bica_runtime::daemon::{init_logging, load_config};
 
+mod limbic_cmd;
 mod neural_cmd;
 
 #[derive(Debug, Parser)]
@@ -48,6 +49,11 @@ enum Command {
     Neural {
         #[command(subcommand)]
         command: neural_cmd::NeuralCommand,
+    },
+    /// Watch the running limbic daemon's state.
+    Limbic {
+        #[command(subcommand)]
+        command: limbic_cmd::LimbicCommand,
     },
     /// Measure the system.
     Bench {
@@ -140,6 +146,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 Ok(ExitCode::FAILURE)
             }
         },
+        Command::Limbic { command } => {
+            let config = load_config(cli.config.as_deref())?;
+            limbic_cmd::run(&config, command)?;
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Neural { command } => {
             neural_cmd::run(command)?;
             Ok(ExitCode::SUCCESS)

@@ -36,6 +36,25 @@ pub enum Emotion {
 }
 
 impl Emotion {
+    /// All labels, by their number.
+    pub const ALL: [Emotion; 10] = [
+        Emotion::Neutral,
+        Emotion::Happy,
+        Emotion::Relaxed,
+        Emotion::Excited,
+        Emotion::Sad,
+        Emotion::Depressed,
+        Emotion::Angry,
+        Emotion::Fatigued,
+        Emotion::Calm,
+        Emotion::Stressed,
+    ];
+
+    /// The label of a number (as frames carry it), if it is one.
+    pub fn from_number(n: u32) -> Option<Emotion> {
+        Self::ALL.get(n as usize).copied()
+    }
+
     /// The label as a word.
     pub fn name(self) -> &'static str {
         match self {
@@ -250,6 +269,14 @@ mod tests {
         assert_eq!(r.classify(a, v), Emotion::Excited);
         let (a, v) = (arousal(5.0).unwrap(), valence(50.0).unwrap());
         assert_eq!(r.classify(a, v), Emotion::Depressed);
+    }
+
+    #[test]
+    fn labels_go_to_numbers_and_back() {
+        for e in Emotion::ALL {
+            assert_eq!(Emotion::from_number(e as u32), Some(e));
+        }
+        assert_eq!(Emotion::from_number(10), None);
     }
 
     #[test]
