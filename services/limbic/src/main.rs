@@ -75,7 +75,17 @@ impl Saver {
         let writer = std::thread::Builder::new()
             .name("limbic-memory".into())
             .spawn(move || {
-                for m in jobs {
+                // Polled, not waited on: a receiver blocked in the channel registers with its
+                // waker, and the loop thread's `try_send` would then take the waker's lock.
+                loop {
+                    let m = match jobs.try_recv() {
+                        Ok(m) => m,
+                        Err(crossbeam_channel::TryRecvError::Empty) => {
+                            std::thread::sleep(std::time::Duration::from_millis(50));
+                            continue;
+                        }
+                        Err(crossbeam_channel::TryRecvError::Disconnected) => return,
+                    };
                     match memory::save(&path, &m) {
                         Ok(()) => tracing::debug!(path = %path.display(), "memories saved"),
                         Err(e) => tracing::warn!("{e}"),
