@@ -7,13 +7,13 @@
 //! constant, so the field's activity travels across the plane as a wave packet (Fig. 4.20)
 //! instead of dying in one place and forming in another.
 
-use bica_neural::field::{Border, FieldParams, NeuralField};
+use bica_neural::field::{FieldParams, NeuralField};
 use serde::{Deserialize, Serialize};
 
 use crate::emotion::{Emotion, EmotionRegions};
 use crate::equations::{amygdala_reward, arousal, valence};
-use crate::error::ConfigError;
-use crate::plane::{Axis, centroid_near, centroid_reach, peak, scaled_preset};
+use crate::error::{Checks, ConfigError};
+use crate::plane::{Axis, centroid_near, centroid_reach, peak, scaled_preset, square_plane};
 
 /// The amygdala's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -69,12 +69,7 @@ impl Default for AmygdalaParams {
 impl AmygdalaParams {
     /// The field's parameters with the plane's shape.
     fn field_params(&self) -> FieldParams {
-        FieldParams {
-            rows: self.cells,
-            cols: self.cells,
-            border: Border::Zero,
-            ..self.field
-        }
+        square_plane(self.field, self.cells)
     }
 
     /// Refuses values the model cannot run with, naming the key.
@@ -87,32 +82,19 @@ impl AmygdalaParams {
         self.field_params()
             .validate()
             .map_err(|e| ConfigError::from_param("amygdala", e))?;
-        let positive = [
+        let check = Checks::new("amygdala");
+        check.positive(&[
             ("input_sigma", self.input_sigma),
             ("appraisal_tau_ms", self.appraisal_tau_ms),
             ("min_distance", self.min_distance),
-        ];
-        for (key, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(key, "must be a finite number > 0");
-            }
-        }
-        let finite = [
+        ])?;
+        check.finite(&[
             ("input_amplitude", self.input_amplitude),
             ("adrenaline", self.adrenaline),
             ("memory_rate", self.memory_rate),
-        ];
-        for (key, v) in finite {
-            if !v.is_finite() {
-                return bad(key, "must be a finite number");
-            }
-        }
-        if !(0.0..=1.0).contains(&self.memory_decay) {
-            return bad("memory_decay", "must be in 0..=1");
-        }
-        if !(self.memory_limit.is_finite() && self.memory_limit >= 0.0) {
-            return bad("memory_limit", "must be a finite number >= 0");
-        }
+        ])?;
+        check.unit(&[("memory_decay", self.memory_decay)])?;
+        check.non_negative(&[("memory_limit", self.memory_limit)])?;
         self.regions
             .validate()
             .map_err(|e| ConfigError::new("amygdala", "regions", e.to_string()))

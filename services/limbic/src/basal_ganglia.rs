@@ -9,13 +9,13 @@
 //! The plane: rew_am along the columns over [0, `reward_max`], p along the rows over [0, 1]
 //! (the axis order of eq 4.11 as read in [`crate::equations::bg_state`]).
 
-use bica_neural::field::{Border, FieldParams, NeuralField};
+use bica_neural::field::{FieldParams, NeuralField};
 use bica_neural::noise::{self, Rng};
 use serde::{Deserialize, Serialize};
 
 use crate::equations::{ActionSet, BgState, Gesture, action_set, bg_reward, bg_state};
-use crate::error::ConfigError;
-use crate::plane::{Axis, centroid_near, centroid_reach, peak, scaled_preset};
+use crate::error::{Checks, ConfigError};
+use crate::plane::{Axis, centroid_near, centroid_reach, peak, scaled_preset, square_plane};
 
 /// The basal ganglia's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -78,12 +78,7 @@ impl Default for BasalGangliaParams {
 
 impl BasalGangliaParams {
     fn field_params(&self) -> FieldParams {
-        FieldParams {
-            rows: self.cells,
-            cols: self.cells,
-            border: Border::Zero,
-            ..self.field
-        }
+        square_plane(self.field, self.cells)
     }
 
     /// Refuses values the model cannot run with, naming the key.
@@ -96,42 +91,25 @@ impl BasalGangliaParams {
         self.field_params()
             .validate()
             .map_err(|e| ConfigError::from_param("basal_ganglia", e))?;
-        let positive = [
+        let check = Checks::new("basal_ganglia");
+        check.positive(&[
             ("reward_max", self.reward_max),
             ("input_sigma_reward", self.input_sigma_reward),
             ("input_sigma_performance", self.input_sigma_performance),
             ("min_distance", self.min_distance),
-        ];
-        for (key, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(key, "must be a finite number > 0");
-            }
-        }
-        let finite = [
+        ])?;
+        check.finite(&[
             ("input_amplitude", self.input_amplitude),
             ("reward_threshold", self.reward_threshold),
             ("performance_threshold", self.performance_threshold),
             ("dopamine", self.dopamine),
-        ];
-        for (key, v) in finite {
-            if !v.is_finite() {
-                return bad(key, "must be a finite number");
-            }
-        }
-        let unit = [
+        ])?;
+        check.unit(&[
             ("learning_rate", self.learning_rate),
             ("discount", self.discount),
             ("exploration", self.exploration),
-        ];
-        for (key, v) in unit {
-            if !(0.0..=1.0).contains(&v) {
-                return bad(key, "must be in 0..=1");
-            }
-        }
-        if !(self.decision_delay_ms.is_finite() && self.decision_delay_ms >= 0.0) {
-            return bad("decision_delay_ms", "must be a finite number >= 0");
-        }
-        Ok(())
+        ])?;
+        check.non_negative(&[("decision_delay_ms", self.decision_delay_ms)])
     }
 }
 

@@ -17,7 +17,7 @@ use bica_neural::learning::{Som, SomParams};
 use serde::{Deserialize, Serialize};
 
 use crate::equations::{WorkingMemory, hippocampal_input};
-use crate::error::ConfigError;
+use crate::error::{Checks, ConfigError};
 use crate::plane::Axis;
 
 /// The hippocampus's parameters.
@@ -115,23 +115,14 @@ impl HippocampusParams {
         if self.som_iterations > 10_000 {
             return bad("som_iterations", "must be at most 10000 per event");
         }
-        let finite = [
+        let check = Checks::new("hippocampus");
+        check.finite(&[
             ("input_gain", self.input_gain),
             ("recall_gain", self.recall_gain),
             ("forgetting", self.forgetting),
-        ];
-        for (key, v) in finite {
-            if !v.is_finite() {
-                return bad(key, "must be a finite number");
-            }
-        }
-        if !(self.min_width.is_finite() && self.min_width > 0.0) {
-            return bad("min_width", "must be a finite number > 0");
-        }
-        if !(self.recall_decay_per_s.is_finite() && self.recall_decay_per_s >= 0.0) {
-            return bad("recall_decay_per_s", "must be a finite number >= 0");
-        }
-        Ok(())
+        ])?;
+        check.positive(&[("min_width", self.min_width)])?;
+        check.non_negative(&[("recall_decay_per_s", self.recall_decay_per_s)])
     }
 }
 

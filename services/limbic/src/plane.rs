@@ -129,6 +129,20 @@ pub fn scaled_preset(
     p
 }
 
+/// `field` shaped as a square plane of `cells` x `cells` with zero borders (the limbic planes
+/// are bounded axes, not rings).
+pub fn square_plane(
+    field: bica_neural::field::FieldParams,
+    cells: usize,
+) -> bica_neural::field::FieldParams {
+    bica_neural::field::FieldParams {
+        rows: cells,
+        cols: cells,
+        border: bica_neural::field::Border::Zero,
+        ..field
+    }
+}
+
 /// How far from a field's maximum its peak's centroid looks: three excitation widths (cells).
 pub fn centroid_reach(field: &bica_neural::field::FieldParams) -> usize {
     (3.0 * field.kernel.excitation.sigma).ceil().max(1.0) as usize

@@ -7,7 +7,7 @@ use bica_neural::jansen_rit::{JansenRit, JansenRitParams};
 use bica_neural::network::{IzhikevichNetwork, NetworkParams};
 use serde::{Deserialize, Serialize};
 
-use crate::error::ConfigError;
+use crate::error::{Checks, ConfigError};
 
 /// The regions, in the order the tissue's outputs use.
 pub const REGIONS: [&str; 3] = ["amygdala", "hippocampus", "basal_ganglia"];
@@ -77,21 +77,12 @@ impl Tissue {
                 .map_err(|e| ConfigError::new("tissue", "mass", e.to_string()))
         };
         let masses = [mass()?, mass()?, mass()?];
-        for (key, v) in [
+        let check = Checks::new("tissue");
+        check.finite(&[
             ("drive_current", params.drive_current),
             ("drive_rate", params.drive_rate),
-        ] {
-            if !v.is_finite() {
-                return Err(ConfigError::new("tissue", key, "must be a finite number"));
-            }
-        }
-        if !(params.rate_tau_ms.is_finite() && params.rate_tau_ms > 0.0) {
-            return Err(ConfigError::new(
-                "tissue",
-                "rate_tau_ms",
-                "must be a finite number > 0",
-            ));
-        }
+        ])?;
+        check.positive(&[("rate_tau_ms", params.rate_tau_ms)])?;
         let (n, ne) = (network.len(), network.excitatory());
         if ne < 3 {
             return Err(ConfigError::new(
