@@ -12,6 +12,7 @@
 //! picks at construction; the tests show all three give the same field.
 
 mod fft;
+mod mass;
 mod recursive;
 mod separable;
 
@@ -24,6 +25,8 @@ use crate::noise::{self, Rng};
 use fft::{FftConv, fft_size};
 use recursive::RecursiveConv;
 use separable::SeparableConv;
+
+pub use mass::{MassField, MassTiming};
 
 /// A Gaussian component of the lateral kernel.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -284,28 +287,27 @@ enum Conv {
     Recursive(Box<RecursiveConv>),
 }
 
-/// A dynamic neural field.
+/// A lateral convolution with its method resolved: the sum of signed Gaussian components of a
+/// `rows` x `cols` sheet's output. Shared by the field and the neural-mass sheet.
 #[derive(Debug)]
-pub struct NeuralField {
-    params: FieldParams,
-    u: Vec<f32>,
-    output: Vec<f32>,
-    lateral: Vec<f32>,
+struct Lateral {
+    rows: usize,
+    cols: usize,
+    border: Border,
     conv: Conv,
-    rng: Rng,
 }
 
-impl NeuralField {
-    /// A field at its resting level.
-    pub fn new(params: FieldParams) -> Result<Self, ParamError> {
-        params.validate()?;
-        let (rows, cols) = (params.rows, params.cols);
-        let k = &params.kernel;
-        let components: Vec<Taps> = [taps(k.excitation, 1.0, k), taps(k.inhibition, -1.0, k)]
-            .into_iter()
-            .flatten()
-            .collect();
-        let method = match params.method {
+impl Lateral {
+    /// `method` `Auto` picks the cheapest by operation count.
+    fn new(
+        rows: usize,
+        cols: usize,
+        border: Border,
+        method: Method,
+        normalized: bool,
+        components: Vec<Taps>,
+    ) -> Self {
+        let method = match method {
             Method::Auto => {
                 // multiply-adds per step: separable passes vs two transforms
                 let cells = (rows * cols) as f64;
@@ -316,7 +318,7 @@ impl NeuralField {
                     .sum();
                 // Transform sizes with a prime factor above 5 (101 is prime) run several times
                 // slower in rustfft (Rader / Bluestein): measured about 7x at 101 vs 100.
-                let grid = |n: usize| match params.border {
+                let grid = |n: usize| match border {
                     Border::Circular => n,
                     Border::Zero => {
                         fft_size(n + components.iter().map(|t| t.radius).max().unwrap_or(0))
@@ -336,8 +338,8 @@ impl NeuralField {
                         + components
                             .iter()
                             .map(|t| {
-                                (recursive::ops_per_cell(t, cols, params.border)
-                                    + recursive::ops_per_cell(t, rows, params.border))
+                                (recursive::ops_per_cell(t, cols, border)
+                                    + recursive::ops_per_cell(t, rows, border))
                                     as f64
                             })
                             .sum::<f64>());
@@ -352,22 +354,72 @@ impl NeuralField {
             m => m,
         };
         let conv = match method {
-            Method::Fft => Conv::Fft(Box::new(FftConv::new(
-                rows,
-                cols,
-                params.border,
-                &components,
-            ))),
+            Method::Fft => Conv::Fft(Box::new(FftConv::new(rows, cols, border, &components))),
             Method::Recursive => Conv::Recursive(Box::new(RecursiveConv::new(
                 rows,
                 cols,
-                params.border,
-                k.normalized,
+                border,
+                normalized,
                 &components,
             ))),
             _ => Conv::Separable(SeparableConv::new(rows, cols, components)),
         };
-        let n = rows * cols;
+        Self {
+            rows,
+            cols,
+            border,
+            conv,
+        }
+    }
+
+    fn method(&self) -> Method {
+        match self.conv {
+            Conv::Separable(_) => Method::Separable,
+            Conv::Fft(_) => Method::Fft,
+            Conv::Recursive(_) => Method::Recursive,
+        }
+    }
+
+    /// `out = w * input`. Never allocates.
+    fn convolve(&mut self, input: &[f32], out: &mut [f32]) {
+        let (rows, cols) = (self.rows, self.cols);
+        match &mut self.conv {
+            Conv::Separable(c) => c.convolve(rows, cols, self.border, input, out),
+            Conv::Fft(c) => c.convolve(rows, cols, input, out),
+            Conv::Recursive(c) => c.convolve(input, out),
+        }
+    }
+}
+
+/// A dynamic neural field.
+#[derive(Debug)]
+pub struct NeuralField {
+    params: FieldParams,
+    u: Vec<f32>,
+    output: Vec<f32>,
+    lateral: Vec<f32>,
+    conv: Lateral,
+    rng: Rng,
+}
+
+impl NeuralField {
+    /// A field at its resting level.
+    pub fn new(params: FieldParams) -> Result<Self, ParamError> {
+        params.validate()?;
+        let k = &params.kernel;
+        let components: Vec<Taps> = [taps(k.excitation, 1.0, k), taps(k.inhibition, -1.0, k)]
+            .into_iter()
+            .flatten()
+            .collect();
+        let conv = Lateral::new(
+            params.rows,
+            params.cols,
+            params.border,
+            params.method,
+            k.normalized,
+            components,
+        );
+        let n = params.rows * params.cols;
         Ok(Self {
             u: vec![params.h; n],
             output: vec![0.0; n],
@@ -385,11 +437,7 @@ impl NeuralField {
 
     /// Which convolution method is in use (`Auto` resolved).
     pub fn method(&self) -> Method {
-        match self.conv {
-            Conv::Separable(_) => Method::Separable,
-            Conv::Fft(_) => Method::Fft,
-            Conv::Recursive(_) => Method::Recursive,
-        }
+        self.conv.method()
     }
 
     /// Activation u, row-major.
@@ -421,13 +469,7 @@ impl NeuralField {
         let p = self.params;
         let n = self.u.len();
         sigmoid_all(p.beta, &self.u, &mut self.output);
-        match &mut self.conv {
-            Conv::Separable(c) => {
-                c.convolve(p.rows, p.cols, p.border, &self.output, &mut self.lateral)
-            }
-            Conv::Fft(c) => c.convolve(p.rows, p.cols, &self.output, &mut self.lateral),
-            Conv::Recursive(c) => c.convolve(&self.output, &mut self.lateral),
-        }
+        self.conv.convolve(&self.output, &mut self.lateral);
         let global = if p.kernel.global != 0.0 {
             p.kernel.global * self.output.iter().sum::<f32>()
         } else {
