@@ -186,7 +186,13 @@ impl MassField {
         add_drive(&mut self.exc_lateral, input, global);
         let [e1, e2] = &mut self.excitatory;
         let [i1, i2] = &mut self.inhibitory;
-        synapses(&gains, &self.exc_lateral, &self.inh_lateral, [e1, e2], [i1, i2]);
+        synapses(
+            &gains,
+            &self.exc_lateral,
+            &self.inh_lateral,
+            [e1, e2],
+            [i1, i2],
+        );
         if p.noise > 0.0 {
             // into the excitatory potential, scaled as the field's (Euler-Maruyama)
             let scale = p.noise * dt.sqrt() / self.timing.excitatory;
@@ -305,7 +311,12 @@ mod tests {
                 .zip(m.output())
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f32::max);
-            assert!(worst < 1e-3, "{}x{}: outputs differ by {worst}", p.rows, p.cols);
+            assert!(
+                worst < 1e-3,
+                "{}x{}: outputs differ by {worst}",
+                p.rows,
+                p.cols
+            );
         }
     }
 

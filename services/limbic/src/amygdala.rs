@@ -7,13 +7,14 @@
 //! constant, so the field's activity travels across the plane as a wave packet (Fig. 4.20)
 //! instead of dying in one place and forming in another.
 
-use bica_neural::field::{FieldParams, NeuralField};
+use bica_neural::field::FieldParams;
 use serde::{Deserialize, Serialize};
 
 use crate::emotion::{Emotion, EmotionRegions};
 use crate::equations::{amygdala_reward, arousal, valence};
 use crate::error::{Checks, ConfigError};
 use crate::plane::{Axis, centroid_near, centroid_reach, peak, scaled_preset, square_plane};
+use crate::substrate::{ModelParams, Substrate};
 
 /// The amygdala's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -125,7 +126,7 @@ pub struct AmygdalaState {
 pub struct Amygdala {
     params: AmygdalaParams,
     axis: Axis,
-    field: NeuralField,
+    field: Substrate,
     input: Vec<f32>,
     /// Input profiles along arousal (rows) and valence (columns).
     along_a: Vec<f32>,
@@ -142,11 +143,11 @@ pub struct Amygdala {
 }
 
 impl Amygdala {
-    /// An amygdala at rest, with an empty emotional memory.
-    pub fn new(params: AmygdalaParams) -> Result<Self, ConfigError> {
+    /// An amygdala at rest on `model`, with an empty emotional memory.
+    pub fn new(params: AmygdalaParams, model: &ModelParams) -> Result<Self, ConfigError> {
         params.validate()?;
         let n = params.cells;
-        let field = NeuralField::new(params.field_params())
+        let field = Substrate::new(model, params.field_params())
             .map_err(|e| ConfigError::from_param("amygdala", e))?;
         Ok(Self {
             axis: Axis::new(-1.0, 1.0, n),
@@ -250,7 +251,7 @@ impl Amygdala {
     }
 
     /// The field (for snapshots).
-    pub fn field(&self) -> &NeuralField {
+    pub fn field(&self) -> &Substrate {
         &self.field
     }
 
@@ -295,6 +296,7 @@ impl Amygdala {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::substrate::ModelKind;
 
     fn run(a: &mut Amygdala, ms: usize, mut each: impl FnMut(&AmygdalaState)) {
         for _ in 0..ms {
@@ -311,59 +313,68 @@ mod tests {
         }
     }
 
+    /// An amygdala at defaults on each model in turn.
+    fn on_each_model(mut test: impl FnMut(Amygdala)) {
+        for kind in ModelKind::ALL {
+            test(Amygdala::new(AmygdalaParams::default(), &ModelParams::of(kind)).unwrap());
+        }
+    }
+
     #[test]
     fn fast_accurate_answers_make_an_excited_peak_and_a_high_reward() {
-        let mut a = Amygdala::new(AmygdalaParams::default()).unwrap();
-        run(&mut a, 200, |_| {});
-        assert_eq!(a.state().emotion, Emotion::Neutral, "no events, no peak");
-        session(&mut a, 5, 400, 0.5, 2.0);
-        let s = a.state();
-        assert!(s.peak_activity > 0.0, "a peak formed: {s:?}");
-        assert!(s.peak_arousal > 0.5 && s.peak_valence > 0.5, "{s:?}");
-        assert!(
-            matches!(s.emotion, Emotion::Excited | Emotion::Happy),
-            "{s:?}"
-        );
-        // 1 / distance to (1, 1): A = 0.93, V = 1.0
-        assert!(s.reward > 3.0, "{s:?}");
+        on_each_model(|mut a| {
+            run(&mut a, 200, |_| {});
+            assert_eq!(a.state().emotion, Emotion::Neutral, "no events, no peak");
+            session(&mut a, 5, 400, 0.5, 2.0);
+            let s = a.state();
+            assert!(s.peak_activity > 0.0, "a peak formed: {s:?}");
+            assert!(s.peak_arousal > 0.5 && s.peak_valence > 0.5, "{s:?}");
+            assert!(
+                matches!(s.emotion, Emotion::Excited | Emotion::Happy),
+                "{s:?}"
+            );
+            // 1 / distance to (1, 1): A = 0.93, V = 1.0
+            assert!(s.reward > 3.0, "{s:?}");
+        });
     }
 
     #[test]
     fn slow_wrong_answers_move_the_peak_to_sadness_as_a_travelling_packet() {
-        let mut a = Amygdala::new(AmygdalaParams::default()).unwrap();
-        session(&mut a, 5, 400, 0.5, 2.0);
-        let happy = a.state();
-        let mut path = vec![(happy.peak_arousal, happy.peak_valence, happy.peak_activity)];
-        for _ in 0..6 {
-            a.perceive(5.0, 50.0).unwrap();
-            run(&mut a, 400, |s| {
-                path.push((s.peak_arousal, s.peak_valence, s.peak_activity))
-            });
-        }
-        let s = a.state();
-        assert!(
-            matches!(s.emotion, Emotion::Sad | Emotion::Depressed),
-            "{s:?}"
-        );
-        assert!(s.reward < 0.5, "{s:?}");
-        // a travelling packet: the peak never leaps more than a few cells in one ms, it stays
-        // a peak on the way, and it passes through the middle of the plane
-        let step = 2.0 / (a.cells() - 1) as f32;
-        let leap = path
-            .windows(2)
-            .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
-            .fold(0.0f32, f32::max);
-        assert!(leap <= step, "largest move in 1 ms: {leap}");
-        assert!(path.iter().all(|p| p.2 > 0.0), "the peak died on the way");
-        assert!(
-            path.iter().any(|p| p.0.hypot(p.1) < 0.3),
-            "the path skipped the middle"
-        );
+        on_each_model(|mut a| {
+            session(&mut a, 5, 400, 0.5, 2.0);
+            let happy = a.state();
+            let mut path = vec![(happy.peak_arousal, happy.peak_valence, happy.peak_activity)];
+            for _ in 0..6 {
+                a.perceive(5.0, 50.0).unwrap();
+                run(&mut a, 400, |s| {
+                    path.push((s.peak_arousal, s.peak_valence, s.peak_activity))
+                });
+            }
+            let s = a.state();
+            assert!(
+                matches!(s.emotion, Emotion::Sad | Emotion::Depressed),
+                "{s:?}"
+            );
+            assert!(s.reward < 0.5, "{s:?}");
+            // a travelling packet: the peak never leaps more than a few cells in one ms, it stays
+            // a peak on the way, and it passes through the middle of the plane
+            let step = 2.0 / (a.cells() - 1) as f32;
+            let leap = path
+                .windows(2)
+                .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+                .fold(0.0f32, f32::max);
+            assert!(leap <= step, "largest move in 1 ms: {leap}");
+            assert!(path.iter().all(|p| p.2 > 0.0), "the peak died on the way");
+            assert!(
+                path.iter().any(|p| p.0.hypot(p.1) < 0.3),
+                "the path skipped the middle"
+            );
+        });
     }
 
     #[test]
     fn rewarded_states_raise_the_emotional_memory_there() {
-        let mut a = Amygdala::new(AmygdalaParams::default()).unwrap();
+        let mut a = Amygdala::new(AmygdalaParams::default(), &ModelParams::default()).unwrap();
         session(&mut a, 6, 400, 0.5, 2.0);
         let n = a.cells();
         let at = |a: &Amygdala, arousal: f32, valence: f32| {
@@ -382,7 +393,7 @@ mod tests {
 
     #[test]
     fn invalid_events_and_parameters_are_refused() {
-        let mut a = Amygdala::new(AmygdalaParams::default()).unwrap();
+        let mut a = Amygdala::new(AmygdalaParams::default(), &ModelParams::default()).unwrap();
         assert_eq!(a.perceive(-1.0, 2.0), None);
         assert_eq!(a.perceive(0.5, f32::NAN), None);
         assert_eq!(a.state().reward, 0.0);
@@ -390,14 +401,16 @@ mod tests {
             appraisal_tau_ms: 0.0,
             ..Default::default()
         };
-        let e = Amygdala::new(bad).unwrap_err().to_string();
+        let e = Amygdala::new(bad, &ModelParams::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("appraisal_tau_ms"), "{e}");
         let bad = AmygdalaParams {
             cells: 1,
             ..Default::default()
         };
         assert!(
-            Amygdala::new(bad)
+            Amygdala::new(bad, &ModelParams::default())
                 .unwrap_err()
                 .to_string()
                 .contains("cells")

@@ -9,7 +9,9 @@
 //! The plane: rew_am along the columns over [0, `reward_max`], p along the rows over [0, 1]
 //! (the axis order of eq 4.11 as read in [`crate::equations::bg_state`]).
 
-use bica_neural::field::{FieldParams, NeuralField};
+use bica_neural::field::FieldParams;
+
+use crate::substrate::{ModelParams, Substrate};
 use bica_neural::noise::{self, Rng};
 use serde::{Deserialize, Serialize};
 
@@ -206,7 +208,7 @@ pub struct BasalGanglia {
     /// rew_am along the columns, p along the rows.
     reward_axis: Axis,
     performance_axis: Axis,
-    field: NeuralField,
+    field: Substrate,
     input: Vec<f32>,
     along_reward: Vec<f32>,
     along_performance: Vec<f32>,
@@ -224,10 +226,10 @@ pub struct BasalGanglia {
 
 impl BasalGanglia {
     /// Basal ganglia at rest, with an empty procedural memory.
-    pub fn new(params: BasalGangliaParams) -> Result<Self, ConfigError> {
+    pub fn new(params: BasalGangliaParams, model: &ModelParams) -> Result<Self, ConfigError> {
         params.validate()?;
         let n = params.cells;
-        let field = NeuralField::new(params.field_params())
+        let field = Substrate::new(model, params.field_params())
             .map_err(|e| ConfigError::from_param("basal_ganglia", e))?;
         Ok(Self {
             reward_axis: Axis::new(0.0, params.reward_max, n),
@@ -360,7 +362,7 @@ impl BasalGanglia {
     }
 
     /// The field (for snapshots).
-    pub fn field(&self) -> &NeuralField {
+    pub fn field(&self) -> &Substrate {
         &self.field
     }
 
@@ -378,6 +380,7 @@ impl BasalGanglia {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::substrate::ModelKind;
 
     #[test]
     fn td_learning_converges_to_the_better_rewarded_gesture() {
@@ -428,30 +431,33 @@ mod tests {
 
     #[test]
     fn the_state_and_set_come_from_where_the_field_peaks() {
-        let mut bg = BasalGanglia::new(BasalGangliaParams {
-            exploration: 0.0,
-            ..Default::default()
-        })
-        .unwrap();
-        let d = session(&mut bg, &[(3.5, 0.9, 0.9)]);
-        assert_eq!(d.len(), 1, "one choice per event");
-        assert!(bg.peak_activity() > 0.0);
-        let d = d[0];
-        assert_eq!((d.state, d.set), (BgState::S1, ActionSet::A1), "{d:?}");
-        assert!((d.reward_am - 3.5).abs() < 0.1 && (d.performance - 0.9).abs() < 0.03);
-        let d = session(&mut bg, &[(0.5, 0.2, 0.2)]);
-        assert_eq!((d[0].state, d[0].set), (BgState::S4, ActionSet::A4));
-        // state 3 (rewarding, poor): beyond the anti-diagonal a3, before it a2
-        let d = session(&mut bg, &[(3.5, 0.4, 0.5), (2.4, 0.1, 0.5)]);
-        assert_eq!((d[0].state, d[0].set), (BgState::S3, ActionSet::A3));
-        assert_eq!((d[1].state, d[1].set), (BgState::S3, ActionSet::A2));
-        // each event's reward taught the choice before it
-        assert!(bg.memory().value(BgState::S1, Gesture::Clapping) > 0.0);
+        for kind in ModelKind::ALL {
+            let params = BasalGangliaParams {
+                exploration: 0.0,
+                ..Default::default()
+            };
+            let mut bg = BasalGanglia::new(params, &ModelParams::of(kind)).unwrap();
+            let d = session(&mut bg, &[(3.5, 0.9, 0.9)]);
+            assert_eq!(d.len(), 1, "one choice per event");
+            assert!(bg.peak_activity() > 0.0);
+            let d = d[0];
+            assert_eq!((d.state, d.set), (BgState::S1, ActionSet::A1), "{d:?}");
+            assert!((d.reward_am - 3.5).abs() < 0.1 && (d.performance - 0.9).abs() < 0.03);
+            let d = session(&mut bg, &[(0.5, 0.2, 0.2)]);
+            assert_eq!((d[0].state, d[0].set), (BgState::S4, ActionSet::A4));
+            // state 3 (rewarding, poor): beyond the anti-diagonal a3, before it a2
+            let d = session(&mut bg, &[(3.5, 0.4, 0.5), (2.4, 0.1, 0.5)]);
+            assert_eq!((d[0].state, d[0].set), (BgState::S3, ActionSet::A3));
+            assert_eq!((d[1].state, d[1].set), (BgState::S3, ActionSet::A2));
+            // each event's reward taught the choice before it
+            assert!(bg.memory().value(BgState::S1, Gesture::Clapping) > 0.0);
+        }
     }
 
     #[test]
     fn a_choice_waits_for_the_field_to_settle() {
-        let mut bg = BasalGanglia::new(BasalGangliaParams::default()).unwrap();
+        let mut bg =
+            BasalGanglia::new(BasalGangliaParams::default(), &ModelParams::default()).unwrap();
         bg.perceive(3.5, 0.9, 0.9);
         let first = (0..299).filter_map(|_| bg.step(1.0)).count();
         assert_eq!(first, 0);
@@ -465,7 +471,7 @@ mod tests {
             ..Default::default()
         };
         assert!(
-            BasalGanglia::new(bad)
+            BasalGanglia::new(bad, &ModelParams::default())
                 .unwrap_err()
                 .to_string()
                 .contains("discount")
@@ -475,7 +481,7 @@ mod tests {
             ..Default::default()
         };
         assert!(
-            BasalGanglia::new(bad)
+            BasalGanglia::new(bad, &ModelParams::default())
                 .unwrap_err()
                 .to_string()
                 .contains("reward_max")

@@ -12,13 +12,14 @@
 //! so that epi_resp follows the memory as it is consolidated instead of staying where the first
 //! transient was highest.
 
-use bica_neural::field::{Border, FieldParams, NeuralField};
+use bica_neural::field::{Border, FieldParams};
 use bica_neural::learning::{Som, SomParams};
 use serde::{Deserialize, Serialize};
 
 use crate::equations::{WorkingMemory, hippocampal_input};
 use crate::error::{Checks, ConfigError};
 use crate::plane::Axis;
+use crate::substrate::{ModelParams, Substrate};
 
 /// The hippocampus's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -149,8 +150,8 @@ pub struct Hippocampus {
     params: HippocampusParams,
     axis: Axis,
     memory: WorkingMemory,
-    short_term: NeuralField,
-    long_term: NeuralField,
+    short_term: Substrate,
+    long_term: Substrate,
     som: Som,
     /// The newest short-term patterns (one per event; the first `filled` hold some), a ring.
     patterns: Vec<Vec<f64>>,
@@ -169,11 +170,12 @@ pub struct Hippocampus {
 
 impl Hippocampus {
     /// An empty hippocampus.
-    pub fn new(params: HippocampusParams) -> Result<Self, ConfigError> {
+    pub fn new(params: HippocampusParams, model: &ModelParams) -> Result<Self, ConfigError> {
         params.validate()?;
         let n = params.cells;
         let field = |f| {
-            NeuralField::new(params.field(f)).map_err(|e| ConfigError::from_param("hippocampus", e))
+            Substrate::new(model, params.field(f))
+                .map_err(|e| ConfigError::from_param("hippocampus", e))
         };
         let som = Som::new(SomParams {
             rows: 1,
@@ -293,7 +295,7 @@ impl Hippocampus {
     }
 
     /// The short-term and long-term fields (for snapshots).
-    pub fn fields(&self) -> (&NeuralField, &NeuralField) {
+    pub fn fields(&self) -> (&Substrate, &Substrate) {
         (&self.short_term, &self.long_term)
     }
 }
@@ -301,6 +303,7 @@ impl Hippocampus {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::substrate::ModelKind;
 
     /// `events` events of which the fraction `rate` is correct (spread evenly), one per
     /// `period` ms, each appraised as (A, V).
@@ -321,42 +324,48 @@ mod tests {
 
     #[test]
     fn rising_success_raises_the_performance_and_then_the_episodic_response() {
-        let mut h = Hippocampus::new(HippocampusParams::default()).unwrap();
-        session(&mut h, 20, 0.3, 300);
-        let poor = h.state();
-        assert!((poor.performance - 0.3).abs() < 0.11, "{poor:?}");
-        assert!(poor.episodic_response < 0.5, "{poor:?}");
-        // the first good events: the input moves on, the memory not yet
-        session(&mut h, 6, 0.9, 300);
-        let switched = h.state();
-        session(&mut h, 24, 0.9, 300);
-        let good = h.state();
-        assert!(switched.performance > poor.performance, "{switched:?}");
-        assert!(
-            switched.episodic_response < 0.5,
-            "recall lags: {switched:?}"
-        );
-        assert!(good.performance >= 0.8, "{good:?}");
-        assert!(good.episodic_response > 0.65, "{good:?}");
-        assert!(good.recall > 0.0, "a recalled memory: {good:?}");
-        // consolidated, the memory sits where the events are again: J falls
-        assert!(good.cost < switched.cost, "{switched:?} -> {good:?}");
+        for kind in ModelKind::ALL {
+            let mut h =
+                Hippocampus::new(HippocampusParams::default(), &ModelParams::of(kind)).unwrap();
+            session(&mut h, 20, 0.3, 300);
+            let poor = h.state();
+            assert!((poor.performance - 0.3).abs() < 0.11, "{poor:?}");
+            assert!(poor.episodic_response < 0.5, "{poor:?}");
+            // the first good events: the input moves on, the memory not yet
+            session(&mut h, 6, 0.9, 300);
+            let switched = h.state();
+            session(&mut h, 24, 0.9, 300);
+            let good = h.state();
+            assert!(switched.performance > poor.performance, "{switched:?}");
+            assert!(
+                switched.episodic_response < 0.5,
+                "recall lags: {switched:?}"
+            );
+            assert!(good.performance >= 0.8, "{good:?}");
+            assert!(good.episodic_response > 0.65, "{good:?}");
+            assert!(good.recall > 0.0, "a recalled memory: {good:?}");
+            // consolidated, the memory sits where the events are again: J falls
+            assert!(good.cost < switched.cost, "{switched:?} -> {good:?}");
+        }
     }
 
     #[test]
     fn the_long_term_memory_holds_after_the_events_stop() {
-        let mut h = Hippocampus::new(HippocampusParams::default()).unwrap();
-        session(&mut h, 30, 0.9, 300);
-        let before = h.state();
-        for _ in 0..3000 {
-            h.step(1.0);
+        for kind in ModelKind::ALL {
+            let mut h =
+                Hippocampus::new(HippocampusParams::default(), &ModelParams::of(kind)).unwrap();
+            session(&mut h, 30, 0.9, 300);
+            let before = h.state();
+            for _ in 0..3000 {
+                h.step(1.0);
+            }
+            let after = h.state();
+            assert!(after.peak_activity > 0.0, "{after:?}");
+            assert!(
+                (after.episodic_response - before.episodic_response).abs() < 0.1,
+                "{before:?} -> {after:?}"
+            );
         }
-        let after = h.state();
-        assert!(after.peak_activity > 0.0, "{after:?}");
-        assert!(
-            (after.episodic_response - before.episodic_response).abs() < 0.1,
-            "{before:?} -> {after:?}"
-        );
     }
 
     #[test]
@@ -366,7 +375,7 @@ mod tests {
             ..Default::default()
         };
         assert!(
-            Hippocampus::new(bad)
+            Hippocampus::new(bad, &ModelParams::default())
                 .unwrap_err()
                 .to_string()
                 .contains("window")
@@ -376,7 +385,7 @@ mod tests {
             ..Default::default()
         };
         assert!(
-            Hippocampus::new(bad)
+            Hippocampus::new(bad, &ModelParams::default())
                 .unwrap_err()
                 .to_string()
                 .contains("min_width")
@@ -384,7 +393,7 @@ mod tests {
         let mut bad = HippocampusParams::default();
         bad.long_term.tau = -1.0;
         assert!(
-            Hippocampus::new(bad)
+            Hippocampus::new(bad, &ModelParams::default())
                 .unwrap_err()
                 .to_string()
                 .contains("long_term")

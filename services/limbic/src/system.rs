@@ -12,12 +12,15 @@ use crate::basal_ganglia::{BasalGanglia, BasalGangliaParams, Decision};
 use crate::error::ConfigError;
 use crate::hippocampus::{Hippocampus, HippocampusParams, HippocampusState};
 use crate::memory::{Memories, MemoryError};
+use crate::substrate::{ModelKind, ModelParams};
 use crate::tissue::{Tissue, TissueParams, TissueState};
 
-/// The limbic system's parameters: one table per region.
+/// The limbic system's parameters: the model, and one table per region.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LimbicParams {
+    /// What the three regions compute on: neural fields (the default) or neural masses.
+    pub model: ModelParams,
     /// The amygdala.
     pub amygdala: AmygdalaParams,
     /// The hippocampus.
@@ -117,10 +120,15 @@ fn activity(u: f32) -> f32 {
 impl LimbicSystem {
     /// The system at rest, with empty memories.
     pub fn new(params: LimbicParams) -> Result<Self, ConfigError> {
+        params
+            .model
+            .mass
+            .validate()
+            .map_err(|e| ConfigError::new("model", "mass", e.to_string()))?;
         Ok(Self {
-            amygdala: Amygdala::new(params.amygdala)?,
-            hippocampus: Hippocampus::new(params.hippocampus)?,
-            basal_ganglia: BasalGanglia::new(params.basal_ganglia)?,
+            amygdala: Amygdala::new(params.amygdala, &params.model)?,
+            hippocampus: Hippocampus::new(params.hippocampus, &params.model)?,
+            basal_ganglia: BasalGanglia::new(params.basal_ganglia, &params.model)?,
             tissue: Tissue::new(params.tissue)?,
             tick: 0,
             events: 0,
@@ -170,6 +178,11 @@ impl LimbicSystem {
             decided_now: decided.is_some(),
             tissue,
         }
+    }
+
+    /// The model the regions compute on.
+    pub fn model(&self) -> ModelKind {
+        self.amygdala.field().kind()
     }
 
     /// Events taken and refused so far.
@@ -263,47 +276,54 @@ mod tests {
 
     #[test]
     fn a_good_session_makes_the_robot_happy_and_choose_from_a1_a_poor_one_from_a4() {
-        let mut s = LimbicSystem::new(LimbicParams::default()).unwrap();
-        let good = Event {
-            response_time_s: 0.5,
-            gesture_error: 2.0,
-            correct: true,
-        };
-        let made = play(&mut s, 14, good);
-        assert_eq!(made.len(), 14, "one choice per event");
-        let t = s.step(1.0);
-        assert!(
-            matches!(t.amygdala.emotion, Emotion::Excited | Emotion::Happy),
-            "{t:?}"
-        );
-        assert!(t.hippocampus.performance >= 0.9, "{t:?}");
-        let last = made.last().unwrap();
-        assert_eq!(
-            (last.state, last.set),
-            (BgState::S1, ActionSet::A1),
-            "{last:?}"
-        );
+        for kind in ModelKind::ALL {
+            let params = LimbicParams {
+                model: ModelParams::of(kind),
+                ..LimbicParams::default()
+            };
+            let mut s = LimbicSystem::new(params).unwrap();
+            assert_eq!(s.model(), kind);
+            let good = Event {
+                response_time_s: 0.5,
+                gesture_error: 2.0,
+                correct: true,
+            };
+            let made = play(&mut s, 14, good);
+            assert_eq!(made.len(), 14, "one choice per event");
+            let t = s.step(1.0);
+            assert!(
+                matches!(t.amygdala.emotion, Emotion::Excited | Emotion::Happy),
+                "{t:?}"
+            );
+            assert!(t.hippocampus.performance >= 0.9, "{t:?}");
+            let last = made.last().unwrap();
+            assert_eq!(
+                (last.state, last.set),
+                (BgState::S1, ActionSet::A1),
+                "{last:?}"
+            );
 
-        let poor = Event {
-            response_time_s: 6.0,
-            gesture_error: 60.0,
-            correct: false,
-        };
-        let made = play(&mut s, 14, poor);
-        let t = s.step(1.0);
-        assert!(
-            matches!(t.amygdala.emotion, Emotion::Sad | Emotion::Depressed),
-            "{t:?}"
-        );
-        assert!(t.hippocampus.performance <= 0.1, "{t:?}");
-        let last = made.last().unwrap();
-        assert_eq!(
-            (last.state, last.set),
-            (BgState::S4, ActionSet::A4),
-            "{last:?}"
-        );
-        // the tissue followed: rates and potentials are numbers
-        assert!(t.tissue.rates_hz.iter().all(|r| r.is_finite() && *r >= 0.0));
+            let poor = Event {
+                response_time_s: 6.0,
+                gesture_error: 60.0,
+                correct: false,
+            };
+            let made = play(&mut s, 14, poor);
+            let t = s.step(1.0);
+            assert!(
+                matches!(t.amygdala.emotion, Emotion::Sad | Emotion::Depressed),
+                "{t:?}"
+            );
+            assert!(t.hippocampus.performance <= 0.1, "{t:?}");
+            let last = made.last().unwrap();
+            assert_eq!(
+                (last.state, last.set),
+                (BgState::S4, ActionSet::A4),
+                "{last:?}"
+            );
+            // the tissue followed: rates and potentials are numbers
+            assert!(t.tissue.rates_hz.iter().all(|r| r.is_finite() && *r >= 0.0));
+        }
     }
 
     #[test]
@@ -367,6 +387,17 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("none.toml"), "{e}");
+        // the model: a known name, and timing the system refuses by key when it is unusable
+        std::fs::write(&good, "[model]\nkind = \"mass\"\n").unwrap();
+        let p = LimbicParams::from_file(&good).unwrap();
+        assert_eq!(LimbicSystem::new(p).unwrap().model(), ModelKind::Mass);
+        std::fs::write(&bad, "[model]\nkind = \"masses\"\n").unwrap();
+        let e = LimbicParams::from_file(&bad).unwrap_err().to_string();
+        assert!(e.contains("model.kind") && e.contains("masses"), "{e}");
+        std::fs::write(&bad, "[model.mass]\ninhibitory = 0.0\n").unwrap();
+        let p = LimbicParams::from_file(&bad).unwrap();
+        let e = LimbicSystem::new(p).unwrap_err().to_string();
+        assert!(e.contains("inhibitory"), "{e}");
         std::fs::remove_dir_all(dir).unwrap();
     }
 
