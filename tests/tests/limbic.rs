@@ -130,3 +130,38 @@ fn the_limbic_daemon_chooses_actions_survives_its_input_and_keeps_its_memories()
     let saved = bica_limbic::memory::load(&memory).unwrap().unwrap();
     assert!(saved.procedural.iter().flatten().any(|&v| v != 0.0));
 }
+
+#[test]
+fn bica_limbic_compare_plays_one_session_on_both_models_side_by_side() {
+    let sys = System::new("limbic-compare", "");
+    let png = sys.dir.join("compare.png");
+    let mut cmd = sys.bica(&["limbic", "compare", "--per-phase", "3", "--plot"]);
+    cmd.arg(&png);
+    let mut p = bica_tests::Proc::spawn(cmd);
+    assert!(p.wait_exit(SOON * 4).success(), "{}", p.transcript());
+    let out = p.transcript();
+    let header = out
+        .lines()
+        .find(|l| l.contains("field") && l.contains("mass"))
+        .unwrap_or_else(|| panic!("no model columns:\n{out}"));
+    assert!(header.find("field") < header.find("mass"), "{header}");
+    // one decision per answer on each model: 3 phases x 3 answers
+    let decisions: Vec<&str> = out
+        .lines()
+        .find(|l| l.contains("decisions"))
+        .unwrap_or_else(|| panic!("no decisions row:\n{out}"))
+        .split_whitespace()
+        .skip(2)
+        .collect();
+    assert_eq!(decisions, ["9", "9"], "{out}");
+    let image = std::fs::read(&png).expect("the plot");
+    assert!(image.starts_with(b"\x89PNG"), "not a PNG");
+
+    let mut bad = bica_tests::Proc::spawn(sys.bica(&["limbic", "compare", "--per-phase", "0"]));
+    assert!(!bad.wait_exit(SOON).success());
+    assert!(
+        bad.transcript().contains("--per-phase"),
+        "{}",
+        bad.transcript()
+    );
+}

@@ -50,7 +50,7 @@ enum Command {
         #[command(subcommand)]
         command: neural_cmd::NeuralCommand,
     },
-    /// Watch the running limbic daemon's state.
+    /// The limbic system: watch the running daemon, or compare its two models offline.
     Limbic {
         #[command(subcommand)]
         command: limbic_cmd::LimbicCommand,

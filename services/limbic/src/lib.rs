@@ -13,6 +13,7 @@ pub mod error;
 pub mod hippocampus;
 pub mod memory;
 pub mod plane;
+pub mod session;
 pub mod substrate;
 pub mod system;
 pub mod tissue;

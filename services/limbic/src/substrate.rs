@@ -51,21 +51,21 @@ impl ModelParams {
     }
 }
 
-/// A region's plane on the chosen model.
+/// A region's plane on the chosen model (each boxed: the two differ much in size).
 #[derive(Debug)]
 pub enum Substrate {
     /// A dynamic neural field.
-    Field(NeuralField),
+    Field(Box<NeuralField>),
     /// A sheet of neural masses.
-    Mass(MassField),
+    Mass(Box<MassField>),
 }
 
 impl Substrate {
     /// At rest, shaped and wired by `params`.
     pub fn new(model: &ModelParams, params: FieldParams) -> Result<Self, ParamError> {
         Ok(match model.kind {
-            ModelKind::Field => Substrate::Field(NeuralField::new(params)?),
-            ModelKind::Mass => Substrate::Mass(MassField::new(params, model.mass)?),
+            ModelKind::Field => Substrate::Field(Box::new(NeuralField::new(params)?)),
+            ModelKind::Mass => Substrate::Mass(Box::new(MassField::new(params, model.mass)?)),
         })
     }
 
