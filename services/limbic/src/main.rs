@@ -316,6 +316,7 @@ fn main() -> ExitCode {
                 params.basal_ganglia.cells
             );
             let mut system = LimbicSystem::new(params)?;
+            tracing::info!(model = system.model().name(), "limbic regions built");
             let path = options.memory.unwrap_or_else(default_memory_path);
             restore(&mut system, &path);
             let period_ms = setup.daemon.period_us as f32 / 1000.0;
