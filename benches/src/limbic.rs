@@ -42,6 +42,13 @@ pub struct LimbicArgs {
     /// A new answer every this many milliseconds.
     #[arg(long, default_value_t = 400)]
     pub answer_every_ms: u64,
+    /// CPU wake-up latency (us) to request of the kernel while measuring, as the daemon does
+    /// (default: the configuration's `[daemons.limbic] wake_latency_us`).
+    #[arg(long, value_name = "US", conflicts_with = "no_wake_latency")]
+    pub wake_latency_us: Option<u32>,
+    /// Request no wake-up latency, whatever the configuration says (to see what it is worth).
+    #[arg(long)]
+    pub no_wake_latency: bool,
     /// Directory for exec.hgrm, wake.hgrm and report.json.
     #[arg(long, default_value = "target/bench-limbic")]
     pub out: PathBuf,
@@ -56,6 +63,9 @@ pub struct LimbicReport {
     pub seconds: f64,
     pub cpu: usize,
     pub fifo: bool,
+    /// The CPU wake-up latency (us) held with the kernel while measuring, if any.
+    pub wake_latency_us: Option<u32>,
+    pub model: &'static str,
     pub answers: u64,
     /// Execution time per tick.
     pub exec: Figures,
@@ -109,16 +119,29 @@ pub fn run(config_file: Option<&Path>, args: &LimbicArgs) -> anyhow::Result<Limb
     };
     // built here, so that a bad value is refused before anything starts
     let system = LimbicSystem::new(params)?;
+    let model = system.model().name();
+    let config = match config_file {
+        Some(path) => bica_rt_config::load(path)?,
+        None => bica_rt_config::load_default()?,
+    };
+    let wake_latency_us = if args.no_wake_latency {
+        None
+    } else {
+        args.wake_latency_us
+            .or_else(|| config.daemons.get("limbic").and_then(|d| d.wake_latency_us))
+    };
     let period = 1_000_000u64;
     let loop_cfg = DaemonConfig {
         cpus: vec![cpu],
         sched: SchedPolicy::Fifo,
         priority: args.priority,
         lock_memory: true,
+        wake_latency_us,
         ..DaemonConfig::new(period / 1_000)
     };
     let mut outcome = RtOutcome::default();
     bica_rt_config::lock_memory(&loop_cfg, &mut outcome);
+    let wake_request = bica_rt_config::request_wake_latency(&loop_cfg, &mut outcome);
 
     let prefix = format!("bicalimbic{}_", std::process::id());
     let mut load = spawn_load(config_file, args.seconds, args.burn_percent, &prefix)?;
@@ -184,6 +207,10 @@ pub fn run(config_file: Option<&Path>, args: &LimbicArgs) -> anyhow::Result<Limb
         .map_err(|_| anyhow!("the limbic loop panicked"))??;
     stats_rx.drain_into(&mut stats);
     let load_exit = finish_load(&mut load, Duration::from_secs(5));
+    drop(wake_request);
+    if let Some(w) = outcome.warning() {
+        tracing::warn!("{w}");
+    }
     if let Some(w) = loop_outcome.warning() {
         tracing::warn!("{w}");
     }
@@ -201,6 +228,8 @@ pub fn run(config_file: Option<&Path>, args: &LimbicArgs) -> anyhow::Result<Limb
         seconds: args.seconds,
         cpu,
         fifo: loop_outcome.fifo,
+        wake_latency_us: outcome.wake_latency_us,
+        model,
         answers,
         exec: Figures::of(&stats.exec),
         wake: Figures::of(&stats.wake),
@@ -222,12 +251,18 @@ pub fn run(config_file: Option<&Path>, args: &LimbicArgs) -> anyhow::Result<Limb
             )
         };
         println!(
-            "limbic tick at 1 kHz on CPU {cpu} ({}), {answers} answers, load: {}",
+            "limbic tick ({} model) at 1 kHz on CPU {cpu} ({}, {}), {answers} answers, load: {}",
+            report.model,
             if report.fifo {
                 "SCHED_FIFO"
             } else {
                 "SCHED_OTHER"
             },
+            report
+                .wake_latency_us
+                .map_or("no wake-up latency request".to_owned(), |us| format!(
+                    "wake-up latency {us} us requested"
+                )),
             report.load_exit
         );
         println!(

@@ -1,5 +1,5 @@
 //! Applying a daemon's real-time settings at process start: CPU affinity and scheduling policy of
-//! the loop thread, locked memory, a pre-faulted stack.
+//! the loop thread, locked memory, a pre-faulted stack, a CPU wake-up latency request.
 //!
 //! Where the process lacks the privilege (no CAP_SYS_NICE and no RLIMIT_RTPRIO, no CAP_IPC_LOCK
 //! and a finite RLIMIT_MEMLOCK) the setting is skipped and the outcome says so, so the caller can
@@ -77,6 +77,8 @@ pub struct RtOutcome {
     pub affinity: bool,
     /// Memory is locked.
     pub mlock: bool,
+    /// The CPU wake-up latency (us) requested of the kernel and held.
+    pub wake_latency_us: Option<u32>,
     /// Each configured setting that was not applied, and why.
     pub shortfalls: Vec<String>,
 }
@@ -143,6 +145,43 @@ pub fn lock_memory(daemon: &DaemonConfig, outcome: &mut RtOutcome) {
             "mlockall failed ({})",
             std::io::Error::last_os_error()
         ));
+    }
+}
+
+/// A CPU wake-up latency request held open with the kernel's PM QoS interface; dropping it (or
+/// the process ending, however it ends) withdraws it.
+#[derive(Debug)]
+pub struct WakeLatencyRequest {
+    _held: std::fs::File,
+}
+
+/// Asks the kernel to keep CPUs out of idle states slower to leave than the daemon's
+/// `wake_latency_us`, if it sets one; hold the returned request for as long as it should last.
+/// Where `/dev/cpu_dma_latency` cannot be opened (it is root's) the outcome says so.
+pub fn request_wake_latency(
+    daemon: &DaemonConfig,
+    outcome: &mut RtOutcome,
+) -> Option<WakeLatencyRequest> {
+    use std::io::Write;
+    let us = daemon.wake_latency_us?;
+    const PATH: &str = "/dev/cpu_dma_latency";
+    // the interface takes the value as a native 32-bit integer
+    let value = i32::try_from(us).unwrap_or(i32::MAX).to_ne_bytes();
+    let held = std::fs::OpenOptions::new()
+        .write(true)
+        .open(PATH)
+        .and_then(|mut f| f.write_all(&value).map(|()| f));
+    match held {
+        Ok(file) => {
+            outcome.wake_latency_us = Some(us);
+            Some(WakeLatencyRequest { _held: file })
+        }
+        Err(e) => {
+            outcome.shortfalls.push(format!(
+                "CPU wake-up latency of {us} us not requested ({PATH}: {e})"
+            ));
+            None
+        }
     }
 }
 
@@ -216,5 +255,35 @@ mod tests {
         assert!(p.may_fifo(50));
         assert!(!p.may_fifo(51));
         assert!(!p.may_lock_all());
+    }
+
+    #[test]
+    fn a_wake_latency_request_is_in_force_while_held_or_reported_as_missing() {
+        let mut daemon = DaemonConfig::new(1000);
+        let mut outcome = RtOutcome::default();
+        assert!(
+            request_wake_latency(&daemon, &mut outcome).is_none(),
+            "none asked"
+        );
+        assert_eq!(outcome, RtOutcome::default());
+
+        daemon.wake_latency_us = Some(0);
+        let held = request_wake_latency(&daemon, &mut outcome);
+        match held {
+            Some(_) => {
+                assert_eq!(outcome.wake_latency_us, Some(0));
+                // the kernel reports the strictest request in force: ours, 0
+                let now = std::fs::read("/dev/cpu_dma_latency").unwrap();
+                assert_eq!(i32::from_ne_bytes(now[..4].try_into().unwrap()), 0);
+            }
+            None => {
+                // without root: said, not failed
+                assert_eq!(outcome.wake_latency_us, None);
+                assert!(
+                    outcome.shortfalls[0].contains("cpu_dma_latency"),
+                    "{outcome:?}"
+                );
+            }
+        }
     }
 }

@@ -11,7 +11,10 @@ pub mod load;
 pub mod model;
 mod validate;
 
-pub use apply::{RtOutcome, apply_thread_settings, lock_memory, prefault_stack, privileges};
+pub use apply::{
+    RtOutcome, WakeLatencyRequest, apply_thread_settings, lock_memory, prefault_stack, privileges,
+    request_wake_latency,
+};
 pub use error::{ConfigError, Problem};
 pub use load::{DEFAULT_TOML, load, load_default, load_str};
 pub use model::{

@@ -119,6 +119,13 @@ pub struct DaemonConfig {
     /// Lock all current and future memory (`mlockall`) so the loop never takes a page fault.
     #[serde(default)]
     pub lock_memory: bool,
+    /// While the daemon runs, ask the kernel (PM QoS, `/dev/cpu_dma_latency`) to keep every CPU
+    /// out of idle states that take longer than this to leave, in microseconds; 0 = idle by
+    /// polling. A loop that sleeps most of each period then wakes on a warm CPU instead of one
+    /// the hypervisor or a deep C-state has taken away, at the cost of idle power. The request
+    /// is system-wide and ends with the process. Unset: no request.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wake_latency_us: Option<u32>,
     /// Health frame period, milliseconds.
     #[serde(default = "health_period")]
     pub health_period_ms: u64,
@@ -152,6 +159,7 @@ impl DaemonConfig {
             sched: other(),
             priority: 0,
             lock_memory: false,
+            wake_latency_us: None,
             health_period_ms: health_period(),
         }
     }

@@ -106,6 +106,13 @@ pub(crate) fn check(c: &SystemConfig) -> Vec<Problem> {
                 "1..=99 with sched = \"fifo\"",
             );
         }
+        if let Some(us) = d.wake_latency_us.filter(|&us| us > 2_000_000_000) {
+            bad(
+                key("wake_latency_us"),
+                format!("{us} us is beyond what the kernel takes"),
+                "0..=2000000000",
+            );
+        }
         for &cpu in &d.cpus {
             if cpu >= cpus {
                 bad(
@@ -271,6 +278,16 @@ mod tests {
             keys("[daemons.kinect]\npriority = 0\n"),
             ["daemons.kinect.priority"]
         );
+    }
+
+    #[test]
+    fn a_wake_latency_beyond_the_kernels_range_is_refused() {
+        assert_eq!(
+            keys("[daemons.limbic]\nwake_latency_us = 3000000000\n"),
+            ["daemons.limbic.wake_latency_us"]
+        );
+        let fine = load_str("t.toml", "[daemons.limbic]\nwake_latency_us = 50\n").unwrap();
+        assert_eq!(fine.daemons["limbic"].wake_latency_us, Some(50));
     }
 
     #[test]

@@ -155,6 +155,8 @@ where
 
     let mut outcome = RtOutcome::default();
     bica_rt_config::lock_memory(&daemon, &mut outcome);
+    // held until the daemon returns
+    let _wake_latency = bica_rt_config::request_wake_latency(&daemon, &mut outcome);
 
     let (stats_tx, stats_rx) = stats_channel();
     let (events_tx, events_rx) = crossbeam_channel::bounded::<LoopEvent>(256);
