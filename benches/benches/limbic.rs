@@ -1,12 +1,23 @@
-//! The limbic system's tick (`LimbicSystem::step`: three regions' fields, the 1000-neuron
-//! tissue, three masses) and a tick with an event (`perceive`, whose map training runs then).
-//! The daemon's deadline histogram under load comes from the daemon itself.
+//! The limbic system's tick (`LimbicSystem::step`: three regions' planes, the 1000-neuron
+//! tissue, three masses) and a tick with an event (`perceive`, whose map training runs then),
+//! on each model. The deadline histogram under load comes from `bica bench limbic`.
 
+use bica_limbic::substrate::{ModelKind, ModelParams};
 use bica_limbic::system::{Event, LimbicParams, LimbicSystem};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn limbic(c: &mut Criterion) {
-    let mut s = LimbicSystem::new(LimbicParams::default()).expect("default parameters");
+    for kind in ModelKind::ALL {
+        on(c, kind);
+    }
+}
+
+fn on(c: &mut Criterion, kind: ModelKind) {
+    let params = LimbicParams {
+        model: ModelParams::of(kind),
+        ..LimbicParams::default()
+    };
+    let mut s = LimbicSystem::new(params).expect("default parameters");
     let event = |k: u32| Event {
         response_time_s: 0.5 + (k % 4) as f32,
         gesture_error: 2.0 + 10.0 * (k % 3) as f32,
@@ -19,9 +30,12 @@ fn limbic(c: &mut Criterion) {
             s.step(1.0);
         }
     }
-    c.bench_function("limbic-system/tick", |b| b.iter(|| s.step(1.0)));
+    let name = kind.name();
+    c.bench_function(&format!("limbic-system/{name}/tick"), |b| {
+        b.iter(|| s.step(1.0))
+    });
     let mut k = 0;
-    c.bench_function("limbic-system/tick-with-event", |b| {
+    c.bench_function(&format!("limbic-system/{name}/tick-with-event"), |b| {
         b.iter(|| {
             k += 1;
             s.perceive(&event(k));
