@@ -49,7 +49,7 @@ pub struct LimbicArgs {
     /// Request no wake-up latency, whatever the configuration says (to see what it is worth).
     #[arg(long)]
     pub no_wake_latency: bool,
-    /// Directory for exec.hgrm, wake.hgrm and report.json.
+    /// Directory for exec.hgrm, wake.hgrm, limbic.png and report.json.
     #[arg(long, default_value = "target/bench-limbic")]
     pub out: PathBuf,
     /// Print the report as one JSON object on stdout.
@@ -224,7 +224,7 @@ pub fn run(config_file: Option<&Path>, args: &LimbicArgs) -> anyhow::Result<Limb
             .with_context(|| format!("writing {}", path.display()))?;
         files.push(path.display().to_string());
     }
-    let report = LimbicReport {
+    let mut report = LimbicReport {
         seconds: args.seconds,
         cpu,
         fifo: loop_outcome.fifo,
@@ -238,6 +238,19 @@ pub fn run(config_file: Option<&Path>, args: &LimbicArgs) -> anyhow::Result<Limb
         load_exit,
         files,
     };
+    let plot_path = args.out.join("limbic.png");
+    let title = format!(
+        "limbic tick at 1 kHz, {} model{}",
+        report.model,
+        report
+            .wake_latency_us
+            .map_or(String::new(), |us| format!(", wake-up latency {us} us"))
+    );
+    match crate::plot::draw_limbic(&plot_path, &title, &stats.exec, &stats.wake) {
+        Ok(()) => report.files.push(plot_path.display().to_string()),
+        // the figures are the result; a missing font is not worth losing them for
+        Err(e) => tracing::warn!("no plot: {e:#}"),
+    }
     let json_path = args.out.join("report.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&report)?)
         .with_context(|| format!("writing {}", json_path.display()))?;

@@ -1,5 +1,6 @@
-//! The harness's picture: percentile distributions (HdrHistogram style, x = "nines") of the two
-//! loops' wake-up latency and of the two frames' transport latency.
+//! The harnesses' pictures: percentile distributions (HdrHistogram style, x = "nines") of the two
+//! loops' wake-up latency and of the two frames' transport latency; of the limbic tick's
+//! execution time and wake-up latency.
 
 use std::path::Path;
 
@@ -46,6 +47,27 @@ pub fn draw(
         &[
             ("64 B frame", small, &GREEN),
             ("1.5 MB Kinect frame", large, &MAGENTA),
+        ],
+    )?;
+    root.present().map_err(|e| anyhow!("{e:?}"))?;
+    Ok(())
+}
+
+/// The limbic harness's picture: the tick's execution time and wake-up latency, at `path`.
+pub fn draw_limbic(
+    path: &Path,
+    title: &str,
+    exec: &Histogram<u64>,
+    wake: &Histogram<u64>,
+) -> anyhow::Result<()> {
+    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
+    panel(
+        &root,
+        title,
+        &[
+            ("execution time", exec, &BLUE),
+            ("wake-up latency", wake, &RED),
         ],
     )?;
     root.present().map_err(|e| anyhow!("{e:?}"))?;

@@ -49,3 +49,58 @@ fn the_latency_harness_measures_both_loops_and_both_frame_sizes() {
     let hgrm = std::fs::read_to_string(out.join("runtime.hgrm")).unwrap();
     assert!(hgrm.contains("Total count"), "{hgrm}");
 }
+
+#[test]
+fn the_limbic_harness_measures_the_tick_on_either_model() {
+    let sys = System::new("bench-limbic", "");
+    let mass = sys.dir.join("mass.toml");
+    std::fs::write(&mass, "[model]\nkind = \"mass\"\n").unwrap();
+    let root = is_root();
+    for (model, extra) in [
+        ("field", vec![]),
+        ("mass", vec!["--no-wake-latency", "--params"]),
+    ] {
+        let out = sys.dir.join(format!("limbic-{model}"));
+        let mut args = vec![
+            "bench",
+            "limbic",
+            "--seconds",
+            "2",
+            "--answer-every-ms",
+            "100",
+        ];
+        args.extend(&extra);
+        let mut cmd = sys.bica(&args);
+        if model == "mass" {
+            cmd.arg(&mass);
+        }
+        cmd.arg("--json").arg("--out").arg(&out);
+        let mut p = bica_tests::Proc::spawn(cmd);
+        assert!(p.wait_exit(SOON * 2).success(), "{}", p.transcript());
+        let report = p
+            .json_lines()
+            .into_iter()
+            .next()
+            .expect("a JSON report on stdout");
+        assert_eq!(report["model"], model, "{report}");
+        let ticks = report["exec"]["count"].as_u64().unwrap();
+        assert!(ticks > 1000, "{model}: only {ticks} ticks");
+        assert!(report["answers"].as_u64().unwrap() >= 10, "{report}");
+        assert_eq!(report["load_exit"], "exited cleanly");
+        // the daemon's default asks for polling idle; root may, others are told they may not
+        let expected = if model == "field" && root {
+            serde_json::json!(0)
+        } else {
+            serde_json::Value::Null
+        };
+        assert_eq!(report["wake_latency_us"], expected, "{report}");
+        for f in ["exec.hgrm", "wake.hgrm", "limbic.png", "report.json"] {
+            assert!(out.join(f).is_file(), "{model}: {f} missing");
+        }
+    }
+}
+
+fn is_root() -> bool {
+    // SAFETY: geteuid has no preconditions and cannot fail.
+    unsafe { libc::geteuid() == 0 }
+}
