@@ -4,6 +4,11 @@
 //! Per tick: thalamic input (Gaussian, 5 for excitatory, 2 for inhibitory neurons), plus the
 //! weights of every neuron that fired in the previous tick, then one [`Population::step`]. The
 //! weights are stored by presynaptic neuron, so a spike adds one contiguous row.
+//!
+//! The all-to-all matrix holds each weight as one of 256 levels of its range (a byte): the
+//! paper's uniform weights, drawn to 1/256 of their range, and a matrix of 1 MB instead of 4 MB.
+//! The step's cost is reading the rows of the neurons that fired; at a quarter of the size the
+//! matrix stays in the CPU's cache between the 1 ms ticks, where the f32 one kept falling out.
 
 use serde::{Deserialize, Serialize};
 
@@ -23,9 +28,10 @@ pub struct NetworkParams {
     pub thalamic_excitatory: f64,
     /// Standard deviation of the thalamic input to inhibitory neurons.
     pub thalamic_inhibitory: f64,
-    /// Excitatory weights are uniform in [0, this).
+    /// Excitatory weights are uniform in [0, this) (all-to-all: in 256 levels, the middles of
+    /// 256 equal parts of the range).
     pub excitatory_weight: f64,
-    /// Inhibitory weights are uniform in (-this, 0].
+    /// Inhibitory weights are uniform in (-this, 0] (likewise).
     pub inhibitory_weight: f64,
     /// Connection probability: 1 = all-to-all (the paper, dense storage); below 1 a random
     /// sparse graph stored per presynaptic neuron.
@@ -52,9 +58,10 @@ impl Default for NetworkParams {
 /// Outgoing synapses, by presynaptic neuron.
 #[derive(Debug, Clone)]
 enum Synapses {
-    /// Row `j` (n values) holds the weights from neuron j to every neuron. f32: the matrix is
-    /// read once per spike and memory bandwidth is what the network step costs.
-    Dense(Vec<f32>),
+    /// Row `j` (n levels) holds the weights from neuron j to every neuron: level q stands for
+    /// `(q + 0.5) scale[j]`. A byte per weight: the matrix is read a row per spike, and the
+    /// memory it takes is what the network step costs.
+    Dense { levels: Vec<u8>, scale: Vec<f32> },
     /// Row `j` is `targets[start[j]..start[j + 1]]` with the same-index `weights`.
     Sparse {
         start: Vec<usize>,
@@ -167,13 +174,21 @@ impl IzhikevichNetwork {
             }) as f32
         };
         let synapses = if p == 1.0 {
-            let mut w = vec![0.0; n * n];
-            for pre in 0..n {
-                for post in 0..n {
-                    w[pre * n + post] = weight(&mut rng, pre);
-                }
+            // one draw per weight, as for the sparse graph, binned into 256 equal parts
+            let mut levels = vec![0u8; n * n];
+            for q in &mut levels {
+                *q = (noise::uniform(&mut rng) * 256.0).min(255.0) as u8;
             }
-            Synapses::Dense(w)
+            let scale = (0..n)
+                .map(|pre| {
+                    (if pre < params.excitatory {
+                        params.excitatory_weight
+                    } else {
+                        -params.inhibitory_weight
+                    } / 256.0) as f32
+                })
+                .collect();
+            Synapses::Dense { levels, scale }
         } else {
             let (mut start, mut targets, mut weights) =
                 (Vec::with_capacity(n + 1), Vec::new(), Vec::new());
@@ -238,11 +253,13 @@ impl IzhikevichNetwork {
         let (ne, n) = (self.params.excitatory, self.len());
         self.synaptic.fill(0.0);
         match &self.synapses {
-            Synapses::Dense(w) => {
+            Synapses::Dense { levels, scale } => {
                 for &pre in &self.fired {
+                    let pre = pre as usize;
                     add_row(
                         &mut self.synaptic,
-                        &w[pre as usize * n..(pre as usize + 1) * n],
+                        &levels[pre * n..(pre + 1) * n],
+                        scale[pre],
                     );
                 }
             }
@@ -284,11 +301,12 @@ fn mix(current: &mut [f64], synaptic: &[f32], z: &[f32], sd: f64) {
     }
 }
 
-/// `acc += row`, compiled per SIMD level (the same bits on each).
+/// `acc += (row + 0.5) scale`, compiled per SIMD level (the same bits on each: the sum is
+/// exact, then one rounded product, one rounded sum).
 #[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
-fn add_row(acc: &mut [f32], row: &[f32]) {
-    for (c, &w) in acc.iter_mut().zip(row) {
-        *c += w;
+fn add_row(acc: &mut [f32], row: &[u8], scale: f32) {
+    for (c, &q) in acc.iter_mut().zip(row) {
+        *c += (f32::from(q) + 0.5) * scale;
     }
 }
 
