@@ -57,6 +57,9 @@ pub struct LimbicArgs {
     pub json: bool,
 }
 
+/// The tick's execution-time budget at p99 (issue 4), drawn on the plot.
+pub const EXEC_BUDGET_US: f64 = 250.0;
+
 /// What one run measured.
 #[derive(Debug, Clone, Serialize)]
 pub struct LimbicReport {
@@ -246,7 +249,7 @@ pub fn run(config_file: Option<&Path>, args: &LimbicArgs) -> anyhow::Result<Limb
             .wake_latency_us
             .map_or(String::new(), |us| format!(", wake-up latency {us} us"))
     );
-    match crate::plot::draw_limbic(&plot_path, &title, &stats.exec, &stats.wake) {
+    match crate::plot::draw_limbic(&plot_path, &title, &stats.exec, &stats.wake, EXEC_BUDGET_US) {
         Ok(()) => report.files.push(plot_path.display().to_string()),
         // the figures are the result; a missing font is not worth losing them for
         Err(e) => tracing::warn!("no plot: {e:#}"),

@@ -40,6 +40,7 @@ pub fn draw(
             ("runtime loop", runtime, &BLUE),
             ("bare clock_nanosleep", baseline, &RED),
         ],
+        &[],
     )?;
     panel(
         &right,
@@ -48,17 +49,20 @@ pub fn draw(
             ("64 B frame", small, &GREEN),
             ("1.5 MB Kinect frame", large, &MAGENTA),
         ],
+        &[],
     )?;
     root.present().map_err(|e| anyhow!("{e:?}"))?;
     Ok(())
 }
 
-/// The limbic harness's picture: the tick's execution time and wake-up latency, at `path`.
+/// The limbic harness's picture: the tick's execution time and wake-up latency, and the
+/// execution-time budget, at `path`.
 pub fn draw_limbic(
     path: &Path,
     title: &str,
     exec: &Histogram<u64>,
     wake: &Histogram<u64>,
+    budget_us: f64,
 ) -> anyhow::Result<()> {
     let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
@@ -69,15 +73,18 @@ pub fn draw_limbic(
             ("execution time", exec, &BLUE),
             ("wake-up latency", wake, &RED),
         ],
+        &[("execution budget (p99)", budget_us)],
     )?;
     root.present().map_err(|e| anyhow!("{e:?}"))?;
     Ok(())
 }
 
+/// One panel of percentile curves, with a dashed level line per `marks` (label, us).
 fn panel(
     area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
     title: &str,
     series: &[(&str, &Histogram<u64>, &RGBColor)],
+    marks: &[(&str, f64)],
 ) -> anyhow::Result<()> {
     let curves: Vec<Vec<(f64, f64)>> = series.iter().map(|(_, h, _)| curve(h)).collect();
     // Latencies span four or more decades (tens of us typical, milliseconds at the tail on a VM):
@@ -124,6 +131,19 @@ fn panel(
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
             });
+    }
+    for &(name, level) in marks {
+        let grey = RGBColor(90, 90, 90);
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(0.0, level), (x_max, level)],
+                8,
+                5,
+                grey.stroke_width(2),
+            ))
+            .map_err(|e| anyhow!("{e:?}"))?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
     }
     chart
         .configure_series_labels()
