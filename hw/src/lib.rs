@@ -2,5 +2,7 @@
 //! system runs where the hardware is absent (CI, a developer's laptop).
 //!
 //! - [`kinect`]: the Kinect v1 on the robot's head (RGB-D, skeletons, audio, tilt).
+//! - [`dynamixel`]: the AX-12A servos' bus.
 
+pub mod dynamixel;
 pub mod kinect;
