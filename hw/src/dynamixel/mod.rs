@@ -1,5 +1,7 @@
 //! Dynamixel AX-12A servos on a protocol-1.0 bus.
 //!
 //! - [`protocol`]: packets, checksums and a decoder for the bytes that come back.
+//! - [`ax12`]: the AX-12A's control table and its units.
 
+pub mod ax12;
 pub mod protocol;

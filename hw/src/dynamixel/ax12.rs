@@ -1,0 +1,379 @@
+//! The AX-12A's control table and its units (AX-12A e-manual).
+//!
+//! 50 bytes: an EEPROM part (addresses 0-23, kept through power cycles) and a RAM part (24-49).
+//! Two-byte values are little-endian. Positions run 0-1023 over 300 degrees; speeds and loads
+//! carry their direction in bit 10 (set = clockwise). Here angles are radians from the middle of
+//! the range, positive counter-clockwise (the direction positions grow).
+
+/// Bytes in the control table.
+pub const TABLE_SIZE: usize = 50;
+
+/// The model number an AX-12A reports at address 0.
+pub const MODEL_NUMBER: u16 = 12;
+
+/// The highest raw position.
+pub const MAX_POSITION: u16 = 1023;
+
+/// The angle the positions span, in degrees.
+pub const RANGE_DEG: f64 = 300.0;
+
+/// Revolutions per minute per unit of moving speed.
+pub const RPM_PER_UNIT: f64 = 0.111;
+
+/// Where a register lives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Memory {
+    /// Kept through power cycles.
+    Eeprom,
+    /// Reset at power-up.
+    Ram,
+}
+
+/// One register of the control table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Register {
+    /// Its name, as `bica dxl` spells it.
+    pub name: &'static str,
+    /// Its first address.
+    pub address: u8,
+    /// 1 or 2 bytes.
+    pub size: u8,
+    /// EEPROM or RAM.
+    pub memory: Memory,
+    /// Whether it can be written.
+    pub writable: bool,
+    /// The factory value (`None`: set by the servo itself, as present values are).
+    pub default: Option<u16>,
+    /// The lowest and highest value a write may carry.
+    pub range: (u16, u16),
+}
+
+const fn reg(
+    name: &'static str,
+    address: u8,
+    size: u8,
+    writable: bool,
+    default: Option<u16>,
+    range: (u16, u16),
+) -> Register {
+    Register {
+        name,
+        address,
+        size,
+        memory: if address < 24 {
+            Memory::Eeprom
+        } else {
+            Memory::Ram
+        },
+        writable,
+        default,
+        range,
+    }
+}
+
+/// The registers.
+pub mod registers {
+    use super::{Register, reg};
+
+    /// Model number (12).
+    pub const MODEL_NUMBER: Register = reg("model_number", 0, 2, false, Some(12), (0, 65535));
+    /// Firmware version.
+    pub const FIRMWARE: Register = reg("firmware", 2, 1, false, None, (0, 255));
+    /// The servo's ID.
+    pub const ID: Register = reg("id", 3, 1, true, Some(1), (0, 253));
+    /// Baud rate code: baud = 2,000,000 / (value + 1).
+    pub const BAUD_RATE: Register = reg("baud_rate", 4, 1, true, Some(1), (0, 254));
+    /// Delay before a reply, in 2 us units.
+    pub const RETURN_DELAY: Register = reg("return_delay", 5, 1, true, Some(250), (0, 254));
+    /// Clockwise angle limit (raw position).
+    pub const CW_ANGLE_LIMIT: Register = reg("cw_angle_limit", 6, 2, true, Some(0), (0, 1023));
+    /// Counter-clockwise angle limit (raw position).
+    pub const CCW_ANGLE_LIMIT: Register = reg("ccw_angle_limit", 8, 2, true, Some(1023), (0, 1023));
+    /// Highest temperature before the overheating error, degrees C.
+    pub const TEMPERATURE_LIMIT: Register =
+        reg("temperature_limit", 11, 1, true, Some(70), (0, 150));
+    /// Lowest supply voltage, 0.1 V.
+    pub const MIN_VOLTAGE: Register = reg("min_voltage", 12, 1, true, Some(60), (50, 250));
+    /// Highest supply voltage, 0.1 V.
+    pub const MAX_VOLTAGE: Register = reg("max_voltage", 13, 1, true, Some(140), (50, 250));
+    /// Torque at power-up, of 1023.
+    pub const MAX_TORQUE: Register = reg("max_torque", 14, 2, true, Some(1023), (0, 1023));
+    /// Which instructions get a reply: 0 PING only, 1 PING and READ, 2 all.
+    pub const STATUS_RETURN_LEVEL: Register =
+        reg("status_return_level", 16, 1, true, Some(2), (0, 2));
+    /// Error bits that blink the LED.
+    pub const ALARM_LED: Register = reg("alarm_led", 17, 1, true, Some(36), (0, 127));
+    /// Error bits that turn the torque off.
+    pub const SHUTDOWN: Register = reg("shutdown", 18, 1, true, Some(36), (0, 127));
+    /// Torque on (1) or off (0).
+    pub const TORQUE_ENABLE: Register = reg("torque_enable", 24, 1, true, Some(0), (0, 1));
+    /// LED on (1) or off (0).
+    pub const LED: Register = reg("led", 25, 1, true, Some(0), (0, 1));
+    /// Clockwise compliance margin.
+    pub const CW_COMPLIANCE_MARGIN: Register =
+        reg("cw_compliance_margin", 26, 1, true, Some(1), (0, 255));
+    /// Counter-clockwise compliance margin.
+    pub const CCW_COMPLIANCE_MARGIN: Register =
+        reg("ccw_compliance_margin", 27, 1, true, Some(1), (0, 255));
+    /// Clockwise compliance slope.
+    pub const CW_COMPLIANCE_SLOPE: Register =
+        reg("cw_compliance_slope", 28, 1, true, Some(32), (0, 254));
+    /// Counter-clockwise compliance slope.
+    pub const CCW_COMPLIANCE_SLOPE: Register =
+        reg("ccw_compliance_slope", 29, 1, true, Some(32), (0, 254));
+    /// Goal position (raw).
+    pub const GOAL_POSITION: Register = reg("goal_position", 30, 2, true, None, (0, 1023));
+    /// Moving speed (0 = as fast as it goes).
+    pub const MOVING_SPEED: Register = reg("moving_speed", 32, 2, true, Some(0), (0, 1023));
+    /// Torque limit, of 1023 (starts at max_torque).
+    pub const TORQUE_LIMIT: Register = reg("torque_limit", 34, 2, true, None, (0, 1023));
+    /// Present position (raw).
+    pub const PRESENT_POSITION: Register = reg("present_position", 36, 2, false, None, (0, 1023));
+    /// Present speed (bit 10: clockwise).
+    pub const PRESENT_SPEED: Register = reg("present_speed", 38, 2, false, None, (0, 2047));
+    /// Present load (bit 10: clockwise).
+    pub const PRESENT_LOAD: Register = reg("present_load", 40, 2, false, None, (0, 2047));
+    /// Present supply voltage, 0.1 V.
+    pub const PRESENT_VOLTAGE: Register = reg("present_voltage", 42, 1, false, None, (0, 255));
+    /// Present temperature, degrees C.
+    pub const PRESENT_TEMPERATURE: Register =
+        reg("present_temperature", 43, 1, false, None, (0, 255));
+    /// A registered (REG_WRITE) write is waiting for ACTION.
+    pub const REGISTERED: Register = reg("registered", 44, 1, false, Some(0), (0, 1));
+    /// The servo is moving to its goal.
+    pub const MOVING: Register = reg("moving", 46, 1, false, Some(0), (0, 1));
+    /// Locks the EEPROM until power-down (1).
+    pub const LOCK: Register = reg("lock", 47, 1, true, Some(0), (0, 1));
+    /// Least current to the motor.
+    pub const PUNCH: Register = reg("punch", 48, 2, true, Some(32), (0, 1023));
+
+    /// Every register, by address.
+    pub const ALL: [Register; 32] = [
+        MODEL_NUMBER,
+        FIRMWARE,
+        ID,
+        BAUD_RATE,
+        RETURN_DELAY,
+        CW_ANGLE_LIMIT,
+        CCW_ANGLE_LIMIT,
+        TEMPERATURE_LIMIT,
+        MIN_VOLTAGE,
+        MAX_VOLTAGE,
+        MAX_TORQUE,
+        STATUS_RETURN_LEVEL,
+        ALARM_LED,
+        SHUTDOWN,
+        TORQUE_ENABLE,
+        LED,
+        CW_COMPLIANCE_MARGIN,
+        CCW_COMPLIANCE_MARGIN,
+        CW_COMPLIANCE_SLOPE,
+        CCW_COMPLIANCE_SLOPE,
+        GOAL_POSITION,
+        MOVING_SPEED,
+        TORQUE_LIMIT,
+        PRESENT_POSITION,
+        PRESENT_SPEED,
+        PRESENT_LOAD,
+        PRESENT_VOLTAGE,
+        PRESENT_TEMPERATURE,
+        REGISTERED,
+        MOVING,
+        LOCK,
+        PUNCH,
+    ];
+}
+
+impl Register {
+    /// The register named `name` (as in [`registers`], lower case).
+    pub fn by_name(name: &str) -> Option<Register> {
+        registers::ALL.into_iter().find(|r| r.name == name)
+    }
+
+    /// The register starting at `address`.
+    pub fn at(address: u8) -> Option<Register> {
+        registers::ALL.into_iter().find(|r| r.address == address)
+    }
+
+    /// Its value in `table` (the whole control table, or a read of it starting at address 0).
+    pub fn get(&self, table: &[u8]) -> Option<u16> {
+        let a = usize::from(self.address);
+        match self.size {
+            1 => table.get(a).map(|&b| u16::from(b)),
+            _ => Some(u16::from_le_bytes([*table.get(a)?, *table.get(a + 1)?])),
+        }
+    }
+
+    /// The bytes of `value` for a write, or `None` when it is outside the register's range.
+    pub fn encode(&self, value: u16) -> Option<([u8; 2], usize)> {
+        if value < self.range.0 || value > self.range.1 {
+            return None;
+        }
+        Some((value.to_le_bytes(), usize::from(self.size)))
+    }
+}
+
+/// The baud rate a baud-rate code selects: 2,000,000 / (code + 1).
+pub fn baud_of_code(code: u8) -> u32 {
+    2_000_000 / (u32::from(code) + 1)
+}
+
+/// The code that selects `baud` exactly, if one does.
+pub fn code_of_baud(baud: u32) -> Option<u8> {
+    (0..=254u8).find(|&c| baud_of_code(c) == baud && 2_000_000 % (u32::from(c) + 1) == 0)
+}
+
+/// The return delay a register value stands for, in microseconds (2 us per unit).
+pub fn return_delay_us(value: u8) -> u32 {
+    2 * u32::from(value)
+}
+
+/// A raw position as an angle in radians from the middle of the range (positive
+/// counter-clockwise): 0 and 1023 are -150 and +150 degrees.
+pub fn position_to_rad(raw: u16) -> f64 {
+    let deg =
+        f64::from(raw.min(MAX_POSITION)) * RANGE_DEG / f64::from(MAX_POSITION) - RANGE_DEG / 2.0;
+    deg.to_radians()
+}
+
+/// The raw position nearest to `rad`, or `None` outside +-150 degrees (or not a number).
+pub fn rad_to_position(rad: f64) -> Option<u16> {
+    // a rounding error's worth past either end still counts as the end
+    let deg = rad.to_degrees() + RANGE_DEG / 2.0;
+    if !(-1e-9..=RANGE_DEG + 1e-9).contains(&deg) {
+        return None;
+    }
+    Some((deg.clamp(0.0, RANGE_DEG) * f64::from(MAX_POSITION) / RANGE_DEG).round() as u16)
+}
+
+/// A moving-speed value in rad/s (0 stands for "as fast as it goes", returned as 0).
+pub fn speed_to_rad_s(raw: u16) -> f64 {
+    f64::from(raw & 0x3FF) * RPM_PER_UNIT * std::f64::consts::TAU / 60.0
+}
+
+/// The moving-speed value nearest to `rad_s` (at least 1: 0 would mean "no limit"), or `None`
+/// when it is negative, not a number, or beyond the top of the scale (1023 units, 11.9 rad/s).
+pub fn rad_s_to_speed(rad_s: f64) -> Option<u16> {
+    let units = rad_s * 60.0 / (RPM_PER_UNIT * std::f64::consts::TAU);
+    if !(0.0..=1023.5).contains(&units) {
+        return None;
+    }
+    Some((units.round() as u16).clamp(1, 1023))
+}
+
+/// A present speed in rad/s, positive counter-clockwise (bit 10 set = clockwise).
+pub fn present_speed_to_rad_s(raw: u16) -> f64 {
+    let magnitude = speed_to_rad_s(raw);
+    if raw & 0x400 != 0 {
+        -magnitude
+    } else {
+        magnitude
+    }
+}
+
+/// A present load as a fraction of the maximum torque, positive counter-clockwise.
+pub fn load_to_fraction(raw: u16) -> f64 {
+    let magnitude = f64::from(raw & 0x3FF) / 1023.0;
+    if raw & 0x400 != 0 {
+        -magnitude
+    } else {
+        magnitude
+    }
+}
+
+/// A voltage register's value in volts (0.1 V units).
+pub fn volts(raw: u8) -> f64 {
+    f64::from(raw) / 10.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::registers::{
+        ALL, GOAL_POSITION, MIN_VOLTAGE, PRESENT_TEMPERATURE, PUNCH, RETURN_DELAY,
+        STATUS_RETURN_LEVEL,
+    };
+    use super::*;
+
+    #[test]
+    fn the_table_has_the_manuals_addresses_sizes_and_defaults() {
+        // contiguous where the manual is, no overlaps, all within 50 bytes
+        let mut used = [false; TABLE_SIZE];
+        for r in ALL {
+            for a in r.address..r.address + r.size {
+                assert!(!used[usize::from(a)], "{} overlaps at {a}", r.name);
+                used[usize::from(a)] = true;
+            }
+            assert_eq!(r.memory == Memory::Eeprom, r.address < 24, "{}", r.name);
+            assert_eq!(Register::by_name(r.name), Some(r));
+            assert_eq!(Register::at(r.address), Some(r));
+        }
+        assert_eq!((GOAL_POSITION.address, GOAL_POSITION.size), (30, 2));
+        assert_eq!((PRESENT_TEMPERATURE.address, PUNCH.address), (43, 48));
+        assert_eq!(registers::MODEL_NUMBER.default, Some(super::MODEL_NUMBER));
+        assert_eq!(RETURN_DELAY.default, Some(250));
+        assert_eq!(STATUS_RETURN_LEVEL.default, Some(2));
+        assert_eq!(Register::by_name("goal"), None);
+        assert_eq!(Register::at(31), None, "the high byte of goal position");
+        // a two-byte value is little-endian
+        let mut table = [0u8; TABLE_SIZE];
+        table[30] = 0x00;
+        table[31] = 0x02;
+        assert_eq!(GOAL_POSITION.get(&table), Some(512));
+        assert_eq!(GOAL_POSITION.get(&table[..31]), None, "cut short");
+        assert_eq!(GOAL_POSITION.encode(512), Some(([0x00, 0x02], 2)));
+        assert_eq!(GOAL_POSITION.encode(1024), None);
+        assert_eq!(MIN_VOLTAGE.encode(49), None);
+    }
+
+    #[test]
+    fn baud_codes_follow_2_mbps_over_code_plus_one() {
+        assert_eq!(baud_of_code(1), 1_000_000);
+        assert_eq!(baud_of_code(3), 500_000);
+        assert_eq!(baud_of_code(16), 117_647);
+        assert_eq!(baud_of_code(207), 9_615);
+        assert_eq!(code_of_baud(1_000_000), Some(1));
+        assert_eq!(code_of_baud(57_600), None, "not exact on the AX-12A");
+        assert_eq!(return_delay_us(250), 500);
+    }
+
+    #[test]
+    fn units_convert_at_hand_computed_values() {
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        assert!(close(position_to_rad(0), -150f64.to_radians()));
+        assert!(close(position_to_rad(1023), 150f64.to_radians()));
+        // 512 is half a step past the middle: 300 / 1023 / 2 degrees
+        assert!(close(
+            position_to_rad(512),
+            (150.0f64 / 1023.0).to_radians()
+        ));
+        assert_eq!(rad_to_position(0.0), Some(512), "511.5 rounds up");
+        assert_eq!(rad_to_position(150f64.to_radians()), Some(1023));
+        assert_eq!(rad_to_position(-150f64.to_radians()), Some(0));
+        assert_eq!(rad_to_position(2.7), None, "beyond 150 degrees");
+        assert_eq!(rad_to_position(f64::NAN), None);
+        for raw in [0, 1, 300, 511, 512, 1022, 1023] {
+            assert_eq!(rad_to_position(position_to_rad(raw)), Some(raw));
+        }
+        // 1023 units of 0.111 rpm = 113.553 rpm = 11.891 rad/s
+        assert!(close(
+            speed_to_rad_s(1023),
+            113.553 * std::f64::consts::TAU / 60.0
+        ));
+        assert_eq!(rad_s_to_speed(speed_to_rad_s(300)), Some(300));
+        assert_eq!(
+            rad_s_to_speed(0.0),
+            Some(1),
+            "never 0, which means no limit"
+        );
+        assert_eq!(rad_s_to_speed(-1.0), None);
+        assert_eq!(rad_s_to_speed(20.0), None);
+        // direction in bit 10: clockwise is negative
+        assert!(close(
+            present_speed_to_rad_s(0x400 | 100),
+            -speed_to_rad_s(100)
+        ));
+        assert!(close(load_to_fraction(1023), 1.0));
+        assert!(close(load_to_fraction(0x400 | 512), -512.0 / 1023.0));
+        assert!(close(volts(120), 12.0));
+    }
+}
