@@ -3,7 +3,9 @@
 //! - [`protocol`]: packets, checksums and a decoder for the bytes that come back.
 //! - [`ax12`]: the AX-12A's control table and its units.
 //! - [`virtual_servo`]: a chain of virtual AX-12A servos answering packets and moving.
+//! - [`virtual_bus`]: that chain answering on a pseudo-terminal, on the wire's schedule.
 
 pub mod ax12;
 pub mod protocol;
+pub mod virtual_bus;
 pub mod virtual_servo;

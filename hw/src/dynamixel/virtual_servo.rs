@@ -235,6 +235,8 @@ pub struct Handled {
 #[derive(Debug, Clone)]
 pub struct VirtualChain {
     servos: Vec<VirtualServo>,
+    /// The baud-rate code the line runs at (`None`: every servo hears whatever its rate).
+    line: Option<u8>,
 }
 
 impl VirtualChain {
@@ -242,6 +244,7 @@ impl VirtualChain {
     pub fn new(ids: &[u8]) -> Self {
         Self {
             servos: ids.iter().map(|&id| VirtualServo::new(id)).collect(),
+            line: None,
         }
     }
 
@@ -265,6 +268,17 @@ impl VirtualChain {
         self.servos.iter_mut().find(|s| s.id() == id)
     }
 
+    /// Sets the baud-rate code the line runs at: from now on only servos whose baud-rate
+    /// register holds it hear packets (`None`: all do).
+    pub fn set_line(&mut self, code: Option<u8>) {
+        self.line = code;
+    }
+
+    /// Whether `s` hears the line.
+    fn hears(line: Option<u8>, s: &VirtualServo) -> bool {
+        line.is_none_or(|c| s.get(r::BAUD_RATE) == u16::from(c))
+    }
+
     /// Moves every servo on by `dt_s` seconds.
     pub fn advance(&mut self, dt_s: f64) {
         for s in &mut self.servos {
@@ -278,7 +292,8 @@ impl VirtualChain {
             Decoded::Packet(p) => self.instruction(p),
             Decoded::BadChecksum { id } => {
                 // the addressed servo says so, if it replies at all
-                match self.servo(*id) {
+                let line = self.line;
+                match self.servo(*id).filter(|s| Self::hears(line, s)) {
                     Some(s) if s.get(r::STATUS_RETURN_LEVEL) > 0 => Handled {
                         reply: Packet::status(*id, s.errors().union(ErrorBits::CHECKSUM), &[]).ok(),
                         eeprom_changed: false,
@@ -302,10 +317,10 @@ impl VirtualChain {
                     return Handled::default();
                 }
                 let (address, length) = (params[0], usize::from(params[1]));
-                let mut changed = false;
+                let (mut changed, line) = (false, self.line);
                 if length > 0 {
                     for entry in params[2..].chunks_exact(length + 1) {
-                        if let Some(s) = self.servo_mut(entry[0]) {
+                        if let Some(s) = self.servo_mut(entry[0]).filter(|s| Self::hears(line, s)) {
                             changed |= s.write(address, &entry[1..]).1;
                         }
                     }
@@ -379,11 +394,12 @@ impl VirtualChain {
         instruction: Option<Instruction>,
         mut act: impl FnMut(&mut VirtualServo) -> Outcome,
     ) -> Handled {
-        let mut handled = Handled::default();
+        let (mut handled, line) = (Handled::default(), self.line);
         for s in self
             .servos
             .iter_mut()
             .filter(|s| id == BROADCAST || s.id() == id)
+            .filter(|s| Self::hears(line, s))
         {
             // the level the instruction arrived under, even if it changes it
             let level = s.get(r::STATUS_RETURN_LEVEL);

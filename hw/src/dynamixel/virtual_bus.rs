@@ -1,0 +1,440 @@
+//! A virtual AX-12A bus on a pseudo-terminal: a thread answers on the pty's master side as a
+//! chain of servos would, so any program that opens the slave side (`/dev/pts/N`) talks to it as
+//! to a USB2Dynamixel.
+//!
+//! Timing follows the wire: a packet occupies the half-duplex line for 10 bits per byte at the
+//! line's baud rate (the rate the program set on its end of the pty, read back from the pty, or
+//! the configured one where that is not visible), the servo answers after its return delay, and
+//! its reply is handed over once its last byte would have arrived. Only servos whose baud-rate
+//! register selects the line's rate hear anything. EEPROMs persist in a file when one is given.
+//! Faults (dropped, corrupted or delayed replies, an unplugged adapter) can be injected while it
+//! runs.
+
+use std::io::Write;
+use std::os::fd::{AsRawFd, FromRawFd, OwnedFd};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+use super::ax12::{self, registers as r};
+use super::protocol::{Decoded, Decoder, wire_us};
+use super::virtual_servo::VirtualChain;
+
+/// Why the virtual bus could not start or persist.
+#[derive(Debug, thiserror::Error)]
+pub enum VirtualBusError {
+    /// No pseudo-terminal could be opened.
+    #[error("opening a pseudo-terminal: {0}")]
+    Pty(std::io::Error),
+    /// The EEPROM file could not be read or written.
+    #[error("servo EEPROM file {path}: {why}")]
+    Eeprom {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        why: String,
+    },
+    /// Bad settings.
+    #[error("virtual bus: {0}")]
+    Config(String),
+}
+
+/// Faults to inject, changeable while the bus runs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Faults {
+    /// Probability (0-1) that a reply is not sent.
+    pub drop_reply: f64,
+    /// Probability (0-1) that a reply's last byte (its checksum) is flipped.
+    pub corrupt_reply: f64,
+    /// Extra delay before every reply, microseconds.
+    pub delay_us: u32,
+}
+
+/// What the bus has done, for tests and the status line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct BusCounters {
+    /// Packets received (instructions, whole and valid).
+    pub packets: u64,
+    /// Replies sent.
+    pub replies: u64,
+    /// Packets with a bad checksum.
+    pub bad_checksums: u64,
+    /// Replies dropped or corrupted by injection.
+    pub injected: u64,
+}
+
+/// Settings of a virtual bus.
+#[derive(Debug, Clone)]
+pub struct VirtualBusConfig {
+    /// The servos' IDs.
+    pub ids: Vec<u8>,
+    /// The line's rate when the pty does not tell (and every servo's initial baud-rate code is
+    /// set to select it).
+    pub baud: u32,
+    /// Where the servos' EEPROMs persist (`None`: they start from the factory every time).
+    pub eeprom_file: Option<PathBuf>,
+    /// Seed of the injected faults' draws.
+    pub seed: u64,
+}
+
+struct Shared {
+    chain: Mutex<VirtualChain>,
+    faults: Mutex<Faults>,
+    counters: Mutex<BusCounters>,
+    stop: AtomicBool,
+}
+
+/// A running virtual bus. Dropping it stops the thread and closes the pty (the adapter is
+/// unplugged).
+pub struct VirtualBus {
+    path: PathBuf,
+    shared: Arc<Shared>,
+    thread: Option<std::thread::JoinHandle<()>>,
+    /// The slave side, held open so that the line stays up between clients.
+    _slave: OwnedFd,
+}
+
+impl std::fmt::Debug for VirtualBus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "VirtualBus({})", self.path.display())
+    }
+}
+
+impl VirtualBus {
+    /// Opens a pty and starts answering on it.
+    pub fn start(config: VirtualBusConfig) -> Result<Self, VirtualBusError> {
+        if config.ids.is_empty() {
+            return Err(VirtualBusError::Config("no servo IDs".into()));
+        }
+        let mut seen = [false; 256];
+        for &id in &config.ids {
+            if id > super::protocol::MAX_ID || std::mem::replace(&mut seen[usize::from(id)], true) {
+                return Err(VirtualBusError::Config(format!(
+                    "servo ID {id} is out of 0-253 or given twice"
+                )));
+            }
+        }
+        let Some(code) = ax12::code_of_baud(config.baud) else {
+            return Err(VirtualBusError::Config(format!(
+                "{} baud is not an AX-12A rate (2,000,000 / (n + 1))",
+                config.baud
+            )));
+        };
+        let mut chain = VirtualChain::new(&config.ids);
+        for s in chain.servos_mut() {
+            let mut e = s.eeprom().to_vec();
+            e[usize::from(r::BAUD_RATE.address)] = code;
+            s.set_eeprom(&e);
+        }
+        if let Some(path) = &config.eeprom_file {
+            load_eeproms(path, &mut chain)?;
+        }
+        let (master, slave, path) = open_pty().map_err(VirtualBusError::Pty)?;
+        let shared = Arc::new(Shared {
+            chain: Mutex::new(chain),
+            faults: Mutex::new(Faults::default()),
+            counters: Mutex::new(BusCounters::default()),
+            stop: AtomicBool::new(false),
+        });
+        let thread = {
+            let shared = shared.clone();
+            let (baud, file, seed) = (config.baud, config.eeprom_file.clone(), config.seed);
+            std::thread::Builder::new()
+                .name("virtual-ax12".into())
+                .spawn(move || serve(master, &shared, baud, file.as_deref(), seed))
+                .map_err(VirtualBusError::Pty)?
+        };
+        Ok(Self {
+            path,
+            shared,
+            thread: Some(thread),
+            _slave: slave,
+        })
+    }
+
+    /// The port to open (`/dev/pts/N`).
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The chain, to look at or change (hold it briefly: the bus waits for it).
+    pub fn chain(&self) -> MutexGuard<'_, VirtualChain> {
+        lock(&self.shared.chain)
+    }
+
+    /// Sets the faults to inject from now on.
+    pub fn set_faults(&self, faults: Faults) {
+        *lock(&self.shared.faults) = faults;
+    }
+
+    /// What the bus has done so far.
+    pub fn counters(&self) -> BusCounters {
+        *lock(&self.shared.counters)
+    }
+
+    /// Unplugs the adapter: stops answering and closes the pty, so the port's users get errors.
+    pub fn unplug(mut self) {
+        self.stop();
+    }
+
+    fn stop(&mut self) {
+        self.shared.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for VirtualBus {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// A poisoned lock still holds a usable chain: a panicking test must not hide the state.
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// A small seeded generator for the fault draws (splitmix64).
+struct Draws(u64);
+
+impl Draws {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The bus thread: reads instructions off the master, answers them on the wire's schedule, and
+/// moves the servos in between.
+fn serve(master: OwnedFd, shared: &Shared, baud: u32, eeprom_file: Option<&Path>, seed: u64) {
+    let mut file = std::fs::File::from(master);
+    let mut decoder = Decoder::new();
+    let mut draws = Draws(seed);
+    let mut buf = [0u8; 512];
+    let mut last = Instant::now();
+    // when the half-duplex line is next free
+    let mut line_free = Instant::now();
+    while !shared.stop.load(Ordering::Relaxed) {
+        let ready = poll_readable(file.as_raw_fd(), 2);
+        let now = Instant::now();
+        lock(&shared.chain).advance(now.duration_since(last).as_secs_f64());
+        last = now;
+        if !ready {
+            continue;
+        }
+        let n = match std::io::Read::read(&mut file, &mut buf) {
+            Ok(0) => continue,
+            Ok(n) => n,
+            // EIO while no client has the slave open: nothing to read yet
+            Err(_) => {
+                std::thread::sleep(Duration::from_millis(2));
+                continue;
+            }
+        };
+        let line_baud = pty_baud(file.as_raw_fd()).unwrap_or(baud);
+        let code = ax12::code_of_baud(line_baud);
+        let mut rest = &buf[..n];
+        while !rest.is_empty() {
+            let took = decoder.push(rest);
+            rest = &rest[took..];
+            while let Some(item) = decoder.decode() {
+                let arrived = Instant::now();
+                let bytes = match &item {
+                    Decoded::Packet(p) => p.packet().as_bytes().len(),
+                    _ => 0,
+                };
+                // the instruction's own time on the wire
+                let end = arrived.max(line_free) + micros(wire_us(bytes, line_baud));
+                line_free = end;
+                let handled = {
+                    let mut chain = lock(&shared.chain);
+                    // only servos at the line's rate hear it
+                    chain.set_line(code);
+                    let h = chain.handle(&item);
+                    let mut counters = lock(&shared.counters);
+                    match item {
+                        Decoded::Packet(_) => counters.packets += 1,
+                        Decoded::BadChecksum { .. } => counters.bad_checksums += 1,
+                        Decoded::Garbage(_) => {}
+                    }
+                    h
+                };
+                if handled.eeprom_changed
+                    && let Some(path) = eeprom_file
+                {
+                    let chain = lock(&shared.chain);
+                    if let Err(e) = save_eeproms(path, &chain) {
+                        eprintln!("virtual bus: {e}");
+                    }
+                }
+                let Some(reply) = handled.reply else {
+                    continue;
+                };
+                let faults = *lock(&shared.faults);
+                if draws.uniform() < faults.drop_reply {
+                    lock(&shared.counters).injected += 1;
+                    continue;
+                }
+                let mut bytes = [0u8; super::protocol::MAX_PACKET];
+                let len = reply.as_bytes().len();
+                bytes[..len].copy_from_slice(reply.as_bytes());
+                if draws.uniform() < faults.corrupt_reply {
+                    bytes[len - 1] ^= 0xFF;
+                    lock(&shared.counters).injected += 1;
+                }
+                let delay = {
+                    let chain = lock(&shared.chain);
+                    chain
+                        .servo(reply.id())
+                        .map_or(0, |s| ax12::return_delay_us(s.get(r::RETURN_DELAY) as u8))
+                };
+                let done = end
+                    + Duration::from_micros(u64::from(delay) + u64::from(faults.delay_us))
+                    + micros(reply.wire_us(line_baud));
+                let wait = done.saturating_duration_since(Instant::now());
+                if !wait.is_zero() {
+                    std::thread::sleep(wait);
+                }
+                line_free = done;
+                if file.write_all(&bytes[..len]).is_ok() {
+                    lock(&shared.counters).replies += 1;
+                }
+            }
+        }
+    }
+}
+
+fn micros(us: f64) -> Duration {
+    Duration::from_nanos((us * 1000.0) as u64)
+}
+
+/// Waits up to `ms` for the fd to be readable.
+fn poll_readable(fd: i32, ms: i32) -> bool {
+    let mut p = libc::pollfd {
+        fd,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    // SAFETY: `p` is one valid pollfd for the duration of the call.
+    let n = unsafe { libc::poll(&mut p, 1, ms) };
+    if n > 0 && p.revents & libc::POLLHUP != 0 && p.revents & libc::POLLIN == 0 {
+        // no client has the slave open; don't spin on the hangup
+        std::thread::sleep(Duration::from_millis(ms as u64));
+        return false;
+    }
+    n > 0 && p.revents & libc::POLLIN != 0
+}
+
+/// The output rate the client set on the pty, if the kernel tells.
+fn pty_baud(fd: i32) -> Option<u32> {
+    // SAFETY: termios2 is plain old data; zeroed is a valid value to be overwritten.
+    let mut t: libc::termios2 = unsafe { std::mem::zeroed() };
+    // SAFETY: TCGETS2 writes one termios2 into `t`, which outlives the call.
+    let rc = unsafe { libc::ioctl(fd, libc::TCGETS2, &mut t) };
+    (rc == 0 && t.c_ospeed > 0).then_some(t.c_ospeed)
+}
+
+/// Opens a pty pair in raw mode: (master, slave, slave's path).
+fn open_pty() -> std::io::Result<(OwnedFd, OwnedFd, PathBuf)> {
+    let (mut master, mut slave) = (-1, -1);
+    // SAFETY: openpty writes two fds; the name, termios and winsize pointers may be null.
+    let rc = unsafe {
+        libc::openpty(
+            &mut master,
+            &mut slave,
+            std::ptr::null_mut(),
+            std::ptr::null(),
+            std::ptr::null(),
+        )
+    };
+    if rc != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    // SAFETY: openpty succeeded, so both are open fds that nothing else owns.
+    let (master, slave) = unsafe { (OwnedFd::from_raw_fd(master), OwnedFd::from_raw_fd(slave)) };
+    // raw: no echo, no line editing, no CR/LF or XON/XOFF translation of the servo bytes
+    // SAFETY: termios is plain old data, filled by tcgetattr before use.
+    let mut t: libc::termios = unsafe { std::mem::zeroed() };
+    // SAFETY: `t` is a valid termios for both calls and `slave` is an open tty.
+    unsafe {
+        if libc::tcgetattr(slave.as_raw_fd(), &mut t) != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+        libc::cfmakeraw(&mut t);
+        if libc::tcsetattr(slave.as_raw_fd(), libc::TCSANOW, &t) != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+    }
+    let path = std::fs::read_link(format!("/proc/self/fd/{}", slave.as_raw_fd()))?;
+    Ok((master, slave, path))
+}
+
+/// Reads persisted EEPROMs: one line per servo, its position in the chain and 48 hex digits.
+fn load_eeproms(path: &Path, chain: &mut VirtualChain) -> Result<(), VirtualBusError> {
+    let bad = |why: String| VirtualBusError::Eeprom {
+        path: path.to_owned(),
+        why,
+    };
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(bad(e.to_string())),
+    };
+    for (n, line) in text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+    {
+        let mut parts = line.split_whitespace();
+        let (Some(index), Some(hex), None) = (parts.next(), parts.next(), parts.next()) else {
+            return Err(bad(format!(
+                "line {}: expected `<servo> <48 hex digits>`",
+                n + 1
+            )));
+        };
+        let index: usize = index
+            .parse()
+            .map_err(|_| bad(format!("line {}: `{index}` is not a servo number", n + 1)))?;
+        let bytes: Option<Vec<u8>> = (0..hex.len() / 2)
+            .map(|i| {
+                hex.get(2 * i..2 * i + 2)
+                    .and_then(|b| u8::from_str_radix(b, 16).ok())
+            })
+            .collect();
+        let servo = chain
+            .servos_mut()
+            .get_mut(index)
+            .ok_or_else(|| bad(format!("line {}: no servo {index} in this chain", n + 1)))?;
+        match bytes {
+            Some(b) if hex.len() == 48 && servo.set_eeprom(&b) => {}
+            _ => return Err(bad(format!("line {}: not 24 sound EEPROM bytes", n + 1))),
+        }
+    }
+    Ok(())
+}
+
+/// Writes the EEPROMs (to a temporary file, then renamed over the old one).
+fn save_eeproms(path: &Path, chain: &VirtualChain) -> Result<(), VirtualBusError> {
+    let mut text = String::new();
+    for (i, s) in chain.servos().iter().enumerate() {
+        text.push_str(&i.to_string());
+        text.push(' ');
+        for b in s.eeprom() {
+            text.push_str(&format!("{b:02x}"));
+        }
+        text.push('\n');
+    }
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| VirtualBusError::Eeprom {
+            path: path.to_owned(),
+            why: e.to_string(),
+        })
+}

@@ -1,0 +1,244 @@
+//! The virtual AX-12A bus on a real pseudo-terminal, spoken to through the slave side's file
+//! as any program would: replies come on the wire's schedule, faults are injected, EEPROMs
+//! persist, and unplugging closes the line.
+
+use std::io::{Read, Write};
+use std::os::fd::AsRawFd;
+use std::time::{Duration, Instant};
+
+use bica_hw::dynamixel::ax12::registers as r;
+use bica_hw::dynamixel::protocol::{Decoded, Decoder, ErrorBits, Packet, Received};
+use bica_hw::dynamixel::virtual_bus::{Faults, VirtualBus, VirtualBusConfig};
+
+fn config(ids: &[u8]) -> VirtualBusConfig {
+    VirtualBusConfig {
+        ids: ids.to_vec(),
+        baud: 1_000_000,
+        eeprom_file: None,
+        seed: 1,
+    }
+}
+
+fn open(bus: &VirtualBus) -> std::fs::File {
+    std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(bus.path())
+        .expect("the pty's slave side")
+}
+
+/// Sends `p` and waits up to `timeout` for one decoded item back.
+fn transact(port: &mut std::fs::File, p: &Packet, timeout: Duration) -> Option<Decoded> {
+    // an unplugged line refuses the write
+    port.write_all(p.as_bytes()).ok()?;
+    let until = Instant::now() + timeout;
+    let mut d = Decoder::new();
+    let mut buf = [0u8; 256];
+    loop {
+        if let Some(item) = d.decode() {
+            return Some(item);
+        }
+        let left = until.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return None;
+        }
+        let mut fds = libc::pollfd {
+            fd: port.as_raw_fd(),
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        // SAFETY: one valid pollfd for the duration of the call.
+        let n = unsafe { libc::poll(&mut fds, 1, left.as_millis().max(1) as i32) };
+        if n <= 0 {
+            continue;
+        }
+        match port.read(&mut buf) {
+            Ok(n) if n > 0 => {
+                d.push(&buf[..n]);
+            }
+            _ => return None,
+        }
+    }
+}
+
+/// Sets the port's line rate, as a serial library does (termios2, any rate).
+fn set_baud(port: &std::fs::File, baud: u32) {
+    // SAFETY: termios2 is plain old data, filled by TCGETS2 before it is changed.
+    let mut t: libc::termios2 = unsafe { std::mem::zeroed() };
+    // SAFETY: both ioctls take one termios2 that outlives the call, on an open tty.
+    unsafe {
+        assert_eq!(libc::ioctl(port.as_raw_fd(), libc::TCGETS2, &mut t), 0);
+        t.c_cflag &= !libc::CBAUD;
+        t.c_cflag |= libc::BOTHER;
+        t.c_ospeed = baud;
+        t.c_ispeed = baud;
+        assert_eq!(libc::ioctl(port.as_raw_fd(), libc::TCSETS2, &t), 0);
+    }
+}
+
+fn packet(item: Option<Decoded>) -> Received {
+    match item {
+        Some(Decoded::Packet(r)) => r,
+        other => panic!("expected a status packet, got {other:?}"),
+    }
+}
+
+#[test]
+fn it_answers_on_the_pty_after_the_return_delay_and_wire_time() {
+    let bus = VirtualBus::start(config(&[1, 2, 3])).unwrap();
+    let mut port = open(&bus);
+    set_baud(&port, 1_000_000);
+    let sent = Instant::now();
+    let pong = packet(transact(
+        &mut port,
+        &Packet::ping(2).unwrap(),
+        Duration::from_secs(2),
+    ));
+    let took = sent.elapsed();
+    assert_eq!((pong.id(), pong.error()), (2, ErrorBits(0)));
+    // 6 bytes out and 6 back at 10 us each, and the factory return delay of 500 us
+    assert!(took >= Duration::from_micros(500 + 120), "{took:?}");
+    // nobody at ID 9: no reply
+    assert!(
+        transact(
+            &mut port,
+            &Packet::ping(9).unwrap(),
+            Duration::from_millis(50)
+        )
+        .is_none()
+    );
+    // a goal written over the pty moves the virtual servo
+    let ack = packet(transact(
+        &mut port,
+        &Packet::write(3, r::GOAL_POSITION.address, &600u16.to_le_bytes()).unwrap(),
+        Duration::from_secs(2),
+    ));
+    assert_eq!(ack.error(), ErrorBits(0));
+    let until = Instant::now() + Duration::from_secs(5);
+    while bus.chain().servo(3).unwrap().get(r::PRESENT_POSITION) != 600 {
+        assert!(Instant::now() < until, "the servo never got there");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(bus.counters().packets >= 3);
+}
+
+#[test]
+fn injected_faults_drop_and_corrupt_replies_and_unplugging_closes_the_line() {
+    let bus = VirtualBus::start(config(&[1])).unwrap();
+    let mut port = open(&bus);
+    bus.set_faults(Faults {
+        drop_reply: 1.0,
+        ..Faults::default()
+    });
+    assert!(
+        transact(
+            &mut port,
+            &Packet::ping(1).unwrap(),
+            Duration::from_millis(100)
+        )
+        .is_none()
+    );
+    bus.set_faults(Faults {
+        corrupt_reply: 1.0,
+        ..Faults::default()
+    });
+    let got = transact(&mut port, &Packet::ping(1).unwrap(), Duration::from_secs(2));
+    assert_eq!(got, Some(Decoded::BadChecksum { id: 1 }));
+    assert_eq!(bus.counters().injected, 2);
+    bus.set_faults(Faults::default());
+    packet(transact(
+        &mut port,
+        &Packet::ping(1).unwrap(),
+        Duration::from_secs(2),
+    ));
+    // a corrupted instruction: the servo names the checksum error
+    let mut bytes = Packet::write(1, 25, &[1]).unwrap().as_bytes().to_vec();
+    bytes[5] ^= 0x01;
+    port.write_all(&bytes).unwrap();
+    let reply = packet(transact(
+        &mut port,
+        &Packet::ping(1).unwrap(),
+        Duration::from_secs(2),
+    ));
+    assert_eq!(reply.error(), ErrorBits::CHECKSUM);
+    bus.unplug();
+    // the line is gone: reads fail or end, nothing answers
+    assert!(
+        transact(
+            &mut port,
+            &Packet::ping(1).unwrap(),
+            Duration::from_millis(100)
+        )
+        .is_none()
+    );
+}
+
+#[test]
+fn eeproms_persist_across_runs_and_the_line_rate_decides_who_hears() {
+    let dir = std::env::temp_dir().join(format!("bica-vbus-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("servos.eeprom");
+    let cfg = VirtualBusConfig {
+        eeprom_file: Some(file.clone()),
+        ..config(&[1, 2])
+    };
+    {
+        let bus = VirtualBus::start(cfg.clone()).unwrap();
+        let mut port = open(&bus);
+        let ack = packet(transact(
+            &mut port,
+            &Packet::write(2, r::ID.address, &[7]).unwrap(),
+            Duration::from_secs(2),
+        ));
+        assert_eq!(ack.id(), 7, "the reply comes from the new ID");
+        // servo 1 to 500 kbps (code 3): it answers at the old rate, then hears no more of it
+        set_baud(&port, 1_000_000);
+        packet(transact(
+            &mut port,
+            &Packet::write(1, r::BAUD_RATE.address, &[3]).unwrap(),
+            Duration::from_secs(2),
+        ));
+        assert!(
+            transact(
+                &mut port,
+                &Packet::ping(1).unwrap(),
+                Duration::from_millis(50)
+            )
+            .is_none()
+        );
+    }
+    let bus = VirtualBus::start(cfg).unwrap();
+    let mut port = open(&bus);
+    set_baud(&port, 1_000_000);
+    assert!(bus.chain().servo(7).is_some(), "the new ID survived");
+    packet(transact(
+        &mut port,
+        &Packet::ping(7).unwrap(),
+        Duration::from_secs(2),
+    ));
+    assert!(
+        transact(
+            &mut port,
+            &Packet::ping(1).unwrap(),
+            Duration::from_millis(50)
+        )
+        .is_none()
+    );
+    set_baud(&port, 500_000);
+    let found = packet(transact(
+        &mut port,
+        &Packet::ping(1).unwrap(),
+        Duration::from_secs(2),
+    ));
+    assert_eq!(found.id(), 1, "at 500 kbps it answers");
+    // a damaged file is refused by name
+    std::fs::write(&file, "0 zz\n").unwrap();
+    let e = VirtualBus::start(VirtualBusConfig {
+        eeprom_file: Some(file.clone()),
+        ..config(&[1, 2])
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("servos.eeprom") && e.contains("line 1"), "{e}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
