@@ -49,6 +49,9 @@ pub struct Faults {
     pub corrupt_reply: f64,
     /// Extra delay before every reply, microseconds.
     pub delay_us: u32,
+    /// The adapter echoes every instruction back (as half-duplex adapters without echo
+    /// suppression do).
+    pub echo: bool,
 }
 
 /// What the bus has done, for tests and the status line.
@@ -252,6 +255,9 @@ fn serve(master: OwnedFd, shared: &Shared, baud: u32, eeprom_file: Option<&Path>
                 // the instruction's own time on the wire
                 let end = arrived.max(line_free) + micros(wire_us(bytes, line_baud));
                 line_free = end;
+                if let (true, Decoded::Packet(p)) = (lock(&shared.faults).echo, &item) {
+                    let _ = file.write_all(p.packet().as_bytes());
+                }
                 let handled = {
                     let mut chain = lock(&shared.chain);
                     // only servos at the line's rate hear it
