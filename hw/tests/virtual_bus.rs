@@ -126,6 +126,16 @@ fn it_answers_on_the_pty_after_the_return_delay_and_wire_time() {
 fn injected_faults_drop_and_corrupt_replies_and_unplugging_closes_the_line() {
     let bus = VirtualBus::start(config(&[1])).unwrap();
     let mut port = open(&bus);
+    // a pty starts at 38,400 baud: no servo understands that
+    assert!(
+        transact(
+            &mut port,
+            &Packet::ping(1).unwrap(),
+            Duration::from_millis(50)
+        )
+        .is_none()
+    );
+    set_baud(&port, 1_000_000);
     bus.set_faults(Faults {
         drop_reply: 1.0,
         ..Faults::default()
@@ -185,6 +195,7 @@ fn eeproms_persist_across_runs_and_the_line_rate_decides_who_hears() {
     {
         let bus = VirtualBus::start(cfg.clone()).unwrap();
         let mut port = open(&bus);
+        set_baud(&port, 1_000_000);
         let ack = packet(transact(
             &mut port,
             &Packet::write(2, r::ID.address, &[7]).unwrap(),
@@ -192,7 +203,6 @@ fn eeproms_persist_across_runs_and_the_line_rate_decides_who_hears() {
         ));
         assert_eq!(ack.id(), 7, "the reply comes from the new ID");
         // servo 1 to 500 kbps (code 3): it answers at the old rate, then hears no more of it
-        set_baud(&port, 1_000_000);
         packet(transact(
             &mut port,
             &Packet::write(1, r::BAUD_RATE.address, &[3]).unwrap(),

@@ -154,13 +154,13 @@ impl Proc {
         self.child.id() as i32
     }
 
-    /// Waits for a JSON line on stdout that satisfies `pred`; returns it.
-    pub fn wait_json(
+    /// Waits for a line on stdout that satisfies `pred`; returns it.
+    pub fn wait_line(
         &mut self,
         what: &str,
         timeout: Duration,
-        mut pred: impl FnMut(&serde_json::Value) -> bool,
-    ) -> serde_json::Value {
+        mut pred: impl FnMut(&str) -> bool,
+    ) -> String {
         let until = Instant::now() + timeout;
         loop {
             let left = until.saturating_duration_since(Instant::now());
@@ -168,10 +168,9 @@ impl Proc {
                 Ok(line) => {
                     self.seen.push(line.clone());
                     if let Line::Out(text) = line
-                        && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
-                        && pred(&v)
+                        && pred(&text)
                     {
-                        return v;
+                        return text;
                     }
                 }
                 Err(_) => panic!(
@@ -180,6 +179,19 @@ impl Proc {
                 ),
             }
         }
+    }
+
+    /// Waits for a JSON line on stdout that satisfies `pred`; returns it.
+    pub fn wait_json(
+        &mut self,
+        what: &str,
+        timeout: Duration,
+        mut pred: impl FnMut(&serde_json::Value) -> bool,
+    ) -> serde_json::Value {
+        let line = self.wait_line(what, timeout, |text| {
+            serde_json::from_str::<serde_json::Value>(text).is_ok_and(|v| pred(&v))
+        });
+        serde_json::from_str(&line).expect("parsed a moment ago")
     }
 
     /// Waits for the process to exit, collecting the rest of its output.

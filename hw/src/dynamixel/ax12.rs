@@ -218,9 +218,14 @@ pub fn baud_of_code(code: u8) -> u32 {
     2_000_000 / (u32::from(code) + 1)
 }
 
-/// The code that selects `baud` exactly, if one does.
+/// The code whose rate is nearest `baud`, if one is within 2 % of it (what two UARTs tolerate
+/// between them): 57,600 finds code 34 (57,142), 1,500,000 none.
 pub fn code_of_baud(baud: u32) -> Option<u8> {
-    (0..=254u8).find(|&c| baud_of_code(c) == baud && 2_000_000 % (u32::from(c) + 1) == 0)
+    let rate = |c: u8| 2_000_000.0 / (f64::from(c) + 1.0);
+    let off = |c: u8| (rate(c) - f64::from(baud)).abs() / f64::from(baud.max(1));
+    (0..=254u8)
+        .min_by(|&a, &b| off(a).total_cmp(&off(b)))
+        .filter(|&c| off(c) <= 0.02)
 }
 
 /// The return delay a register value stands for, in microseconds (2 us per unit).
@@ -332,7 +337,13 @@ mod tests {
         assert_eq!(baud_of_code(16), 117_647);
         assert_eq!(baud_of_code(207), 9_615);
         assert_eq!(code_of_baud(1_000_000), Some(1));
-        assert_eq!(code_of_baud(57_600), None, "not exact on the AX-12A");
+        assert_eq!(code_of_baud(117_647), Some(16));
+        // 57,600 is 0.8 % from 57,142: the servo and the PC still understand each other
+        assert_eq!(code_of_baud(57_600), Some(34));
+        // 38,400 is 0.2 % from 38,462 (code 51); 1.5 M and 700 k are far from any rate
+        assert_eq!(code_of_baud(38_400), Some(51));
+        assert_eq!(code_of_baud(1_500_000), None);
+        assert_eq!(code_of_baud(700_000), None);
         assert_eq!(return_delay_us(250), 500);
     }
 

@@ -333,6 +333,17 @@ impl Bus {
     /// Sends `p` and returns the good reply with `reply_params` parameter bytes, retrying a
     /// bounded number of times; a refusal is an error, alarms come with the reply.
     pub fn transact(&mut self, p: &Packet, reply_params: usize) -> Result<Reply, BusError> {
+        self.transact_from(p, p.id(), reply_params)
+    }
+
+    /// [`Bus::transact`] with the reply expected from `reply_id` (a servo given a new ID
+    /// answers from it).
+    fn transact_from(
+        &mut self,
+        p: &Packet,
+        reply_id: u8,
+        reply_params: usize,
+    ) -> Result<Reply, BusError> {
         let (id, instruction) = (p.id(), instruction_name(p.code()));
         let timeout = self.timeout_for(p, reply_params);
         let attempts = 1 + self.config.retries;
@@ -344,7 +355,7 @@ impl Bus {
             self.decoder.clear();
             let _ = serialport::SerialPort::clear(&self.port, serialport::ClearBuffer::Input);
             self.send(p)?;
-            let Some(r) = self.await_reply(p, id, Instant::now() + timeout)? else {
+            let Some(r) = self.await_reply(p, reply_id, Instant::now() + timeout)? else {
                 self.counters.timeouts += 1;
                 continue;
             };
@@ -472,6 +483,10 @@ impl Bus {
                 hi: register.range.1,
             });
         };
+        if register == super::ax12::registers::ID && id != BROADCAST {
+            let p = Packet::write(id, register.address, &bytes[..n])?;
+            return self.transact_from(&p, bytes[0], 0).map(|_| ());
+        }
         self.write(id, register.address, &bytes[..n])
     }
 }

@@ -6,7 +6,8 @@
 //! line's baud rate (the rate the program set on its end of the pty, read back from the pty, or
 //! the configured one where that is not visible), the servo answers after its return delay, and
 //! its reply is handed over once its last byte would have arrived. Only servos whose baud-rate
-//! register selects the line's rate hear anything. EEPROMs persist in a file when one is given.
+//! register selects the line's rate (within 2 %) hear anything: a program that never set a
+//! rate (a pty starts at 38,400 baud) reaches no servo at 1 Mbps, as on a real bus. EEPROMs persist in a file when one is given.
 //! Faults (dropped, corrupted or delayed replies, an unplugged adapter) can be injected while it
 //! runs.
 
@@ -120,7 +121,7 @@ impl VirtualBus {
         }
         let Some(code) = ax12::code_of_baud(config.baud) else {
             return Err(VirtualBusError::Config(format!(
-                "{} baud is not an AX-12A rate (2,000,000 / (n + 1))",
+                "{} baud is not an AX-12A rate (2,000,000 / (n + 1), within 2 %)",
                 config.baud
             )));
         };
@@ -260,8 +261,8 @@ fn serve(master: OwnedFd, shared: &Shared, baud: u32, eeprom_file: Option<&Path>
                 }
                 let handled = {
                     let mut chain = lock(&shared.chain);
-                    // only servos at the line's rate hear it
-                    chain.set_line(code);
+                    // only servos at the line's rate hear it; at no AX-12A rate, none do
+                    chain.set_line(Some(code.unwrap_or(u8::MAX)));
                     let h = chain.handle(&item);
                     let mut counters = lock(&shared.counters);
                     match item {

@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 use bica_runtime::daemon::{init_logging, load_config};
 
+mod dxl_cmd;
 mod limbic_cmd;
 mod neural_cmd;
 
@@ -49,6 +50,17 @@ enum Command {
     Neural {
         #[command(subcommand)]
         command: neural_cmd::NeuralCommand,
+    },
+    /// Simulated hardware, standalone: a virtual AX-12A servo bus.
+    Sim {
+        #[command(subcommand)]
+        command: dxl_cmd::SimCommand,
+    },
+    /// Talk to Dynamixel AX-12A servos on a port: scan, ping, read, write, set-id, set-baud,
+    /// monitor.
+    Dxl {
+        #[command(subcommand)]
+        command: dxl_cmd::DxlCommand,
     },
     /// The limbic system: watch the running daemon, or compare its two models offline.
     Limbic {
@@ -149,6 +161,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Limbic { command } => {
             let config = load_config(cli.config.as_deref())?;
             limbic_cmd::run(&config, command)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Sim { command } => {
+            dxl_cmd::run_sim(command)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Dxl { command } => {
+            dxl_cmd::run_dxl(command)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Neural { command } => {

@@ -1,0 +1,71 @@
+//! `bica sim servos` and `bica dxl` as a person uses them: the virtual bus in one process, the
+//! tool in others, over the pseudo-terminal the first one prints.
+
+use bica_tests::{Proc, SOON, System};
+
+/// Runs `bica dxl ARGS` to its end; returns (success, stdout and stderr).
+fn dxl(sys: &System, args: &[&str]) -> (bool, String) {
+    let mut all = vec!["dxl"];
+    all.extend_from_slice(args);
+    let mut p = Proc::spawn(sys.bica(&all));
+    let ok = p.wait_exit(SOON).success();
+    (ok, p.transcript())
+}
+
+#[test]
+fn the_tool_scans_reads_writes_and_renumbers_servos_on_the_virtual_bus() {
+    let sys = System::new("dxl", "");
+    let eeprom = sys.dir.join("servos.eeprom");
+    let mut sim = Proc::spawn(sys.bica(&[
+        "sim",
+        "servos",
+        "--ids",
+        "1-18",
+        "--status-every-s",
+        "0",
+        "--eeprom",
+        eeprom.to_str().unwrap(),
+    ]));
+    let port = sim.wait_line("the port", SOON, |l| l.starts_with("/dev/"));
+    let p = port.trim();
+
+    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "0-25"]);
+    assert!(ok, "{out}");
+    assert!(out.contains("1000000 baud: 1-18"), "{out}");
+
+    let (ok, out) = dxl(&sys, &["write", "-p", p, "7", "goal_position", "700"]);
+    assert!(ok && out.contains("goal_position: 700"), "{out}");
+    let (ok, out) = dxl(&sys, &["read", "-p", p, "7", "goal_position"]);
+    assert!(ok && out.contains("700 (+55.3 deg)"), "{out}");
+    let (ok, out) = dxl(&sys, &["monitor", "-p", p, "--ids", "7", "--count", "1"]);
+    assert!(ok && out.contains("servo   7  pos"), "{out}");
+
+    // a taken ID is refused; a free one is given, and kept in the EEPROM file
+    let (ok, out) = dxl(&sys, &["set-id", "-p", p, "7", "8"]);
+    assert!(!ok && out.contains("taken"), "{out}");
+    let (ok, out) = dxl(&sys, &["set-id", "-p", p, "7", "40"]);
+    assert!(ok && out.contains("servo 7 is now 40"), "{out}");
+    let (ok, out) = dxl(&sys, &["set-baud", "-p", p, "40", "500000"]);
+    assert!(ok && out.contains("500000 baud"), "{out}");
+    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "0-45", "--all-bauds"]);
+    assert!(ok, "{out}");
+    assert!(out.contains("500000 baud: 40"), "{out}");
+
+    // bad input gets a clear error, not a panic
+    let (ok, out) = dxl(&sys, &["read", "-p", p, "1", "colour"]);
+    assert!(!ok && out.contains("no AX-12A register `colour`"), "{out}");
+    let (ok, out) = dxl(&sys, &["write", "-p", p, "1", "goal_position", "5000"]);
+    assert!(!ok && out.contains("goal_position takes 0..=1023"), "{out}");
+    let (ok, out) = dxl(&sys, &["ping", "-p", "/dev/nonexistent-port", "1"]);
+    assert!(!ok && out.contains("/dev/nonexistent-port"), "{out}");
+
+    sim.signal(libc::SIGINT);
+    assert!(sim.wait_exit(SOON).success(), "{}", sim.transcript());
+    let kept = std::fs::read_to_string(&eeprom).unwrap();
+    // servo index 6 (ID 7 at first) now holds ID 40 (0x28) at byte 3 and baud code 3 at byte 4
+    let line = kept
+        .lines()
+        .find(|l| l.starts_with("6 "))
+        .expect("servo 6's line");
+    assert_eq!(&line[2 + 6..2 + 10], "2803", "{line}");
+}
