@@ -1,0 +1,8 @@
+//! The motor cortex (thesis section 4.2.5): the basal ganglia's chosen action becomes a gesture,
+//! played as a keyframe motion on the robot's servos.
+//!
+//! - [`mtn`]: ROBOTIS RoboPlus Motion files (`.mtn`), the format Bioloid owners have.
+//! - [`motion`]: playing a motion's pages in time, with smooth interpolation between keyframes.
+
+pub mod motion;
+pub mod mtn;
