@@ -6,6 +6,8 @@
 //!   1 kHz under the runtime's loop, fed a scripted session, under the same load).
 //! - [`load`]: the harness's second process, publishing Kinect-sized and 64 B frames at 30 Hz and
 //!   burning CPU.
+//! - [`servos`]: the servo-bus benchmark behind `bica bench servos` (sync-write cycles and state
+//!   reads of 18 virtual AX-12A servos at 1 Mbps, against the wire's limit).
 //! - [`hgrm`]: HdrHistogram's percentile-distribution text format.
 //! - [`plot`]: the latency picture.
 
@@ -14,4 +16,5 @@ pub mod limbic;
 pub mod load;
 pub mod plot;
 pub mod probe;
+pub mod servos;
 pub mod ticks;

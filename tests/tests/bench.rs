@@ -104,3 +104,26 @@ fn is_root() -> bool {
     // SAFETY: geteuid has no preconditions and cannot fail.
     unsafe { libc::geteuid() == 0 }
 }
+
+#[test]
+fn the_servo_bench_measures_sync_writes_and_state_reads_against_the_wire() {
+    let sys = System::new("bench-servos", "");
+    let mut p =
+        bica_tests::Proc::spawn(sys.bica(&["bench", "servos", "--seconds", "0.5", "--json"]));
+    assert!(p.wait_exit(SOON).success(), "{}", p.transcript());
+    let report = p.json_lines().into_iter().next().expect("a JSON report");
+    assert_eq!(report["servos"], 18);
+    // FF FF FE LEN 83 addr 4, 18 x (ID + 4 bytes), checksum
+    assert_eq!(report["sync_write_bytes"], 98);
+    let rates = report["rates"].as_array().unwrap();
+    assert_eq!(rates.len(), 3);
+    // the wire's limits: 98 bytes at 10 us; 18 reads of 22 bytes plus 500 us or 0 us delays
+    let limits = [1e6 / 980.0, 1e6 / (18.0 * 720.0), 1e6 / (18.0 * 220.0)];
+    for (r, limit) in rates.iter().zip(limits) {
+        assert!(r["count"].as_u64().unwrap() > 0, "{r}");
+        let got = r["wire_limit_per_s"].as_f64().unwrap();
+        assert!((got - limit).abs() < 0.01, "{r}: limit {limit}");
+        // nothing beats the wire
+        assert!(r["per_s"].as_f64().unwrap() <= got, "{r}");
+    }
+}

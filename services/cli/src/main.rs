@@ -94,6 +94,9 @@ enum BenchCommand {
     /// Limbic deadline harness: the limbic system's tick in a 1 kHz SCHED_FIFO loop, fed a
     /// scripted session of answers, under the same load; execution-time and wake-up histograms.
     Limbic(bica_bench::limbic::LimbicArgs),
+    /// Servo-bus benchmark: sync-write cycles and full state reads of 18 virtual AX-12A servos
+    /// at 1 Mbps on a pseudo-terminal, against the wire-time limit.
+    Servos(bica_bench::servos::ServosArgs),
     /// The harness's load process (started by `bench ticks` and `bench limbic`).
     #[command(hide = true)]
     Load(bica_bench::load::LoadArgs),
@@ -188,6 +191,12 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             // the configuration is checked here; the load process reads it
             load_config(cli.config.as_deref())?;
             bica_bench::limbic::run(cli.config.as_deref(), &args)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench {
+            command: BenchCommand::Servos(args),
+        } => {
+            bica_bench::servos::run(&args)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Bench {
