@@ -3,6 +3,8 @@
 //!
 //! - [`kinect`]: the Kinect v1 on the robot's head (RGB-D, skeletons, audio, tilt).
 //! - [`dynamixel`]: the AX-12A servos' bus.
+//! - [`bioloid`]: the humanoid's 18 joints and their limits, from its robot description.
 
+pub mod bioloid;
 pub mod dynamixel;
 pub mod kinect;

@@ -1,0 +1,237 @@
+//! The Bioloid humanoid (Type A) as its robot description gives it: 18 joints, each a servo ID
+//! by the ROBOTIS ID map, each with the limits every goal is clamped to before it is written.
+//!
+//! The embedded description is `hw/robot/bioloid-type-a.urdf`; a robot built differently
+//! brings its own URDF ([`Bioloid::from_file`]). Joint angles are the servo's own (0 = the
+//! middle of its range, positive counter-clockwise).
+
+use crate::dynamixel::ax12;
+
+/// The joints by servo ID (index = ID - 1), as the URDF names them.
+pub const JOINT_NAMES: [&str; 18] = [
+    "r_shoulder_pitch",
+    "l_shoulder_pitch",
+    "r_shoulder_roll",
+    "l_shoulder_roll",
+    "r_elbow",
+    "l_elbow",
+    "r_hip_yaw",
+    "l_hip_yaw",
+    "r_hip_roll",
+    "l_hip_roll",
+    "r_hip_pitch",
+    "l_hip_pitch",
+    "r_knee",
+    "l_knee",
+    "r_ankle_pitch",
+    "l_ankle_pitch",
+    "r_ankle_roll",
+    "l_ankle_roll",
+];
+
+/// The embedded robot description.
+pub const EMBEDDED_URDF: &str = include_str!("../robot/bioloid-type-a.urdf");
+
+/// Why a robot description was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum DescriptionError {
+    /// It could not be read.
+    #[error("robot description {path}: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// It is not a URDF.
+    #[error("robot description {path}: not a URDF: {why}")]
+    Urdf {
+        /// The file.
+        path: String,
+        /// What the parser said.
+        why: String,
+    },
+    /// A joint is missing or unusable.
+    #[error("robot description {path}: joint {joint} (servo {id}): {why}")]
+    Joint {
+        /// The file.
+        path: String,
+        /// The joint's name.
+        joint: &'static str,
+        /// Its servo.
+        id: u8,
+        /// What is wrong.
+        why: String,
+    },
+}
+
+/// One joint's limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Joint {
+    /// Its servo's ID.
+    pub id: u8,
+    /// Its name.
+    pub name: &'static str,
+    /// Lowest and highest angle, radians.
+    pub lower_rad: f64,
+    /// See `lower_rad`.
+    pub upper_rad: f64,
+    /// The same as raw positions, rounded inwards.
+    pub lower: u16,
+    /// See `lower`.
+    pub upper: u16,
+}
+
+/// The robot's joints, by servo ID.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bioloid {
+    /// Index = ID - 1.
+    pub joints: [Joint; 18],
+}
+
+impl Bioloid {
+    /// The embedded description.
+    pub fn embedded() -> Self {
+        Self::from_urdf("embedded bioloid-type-a.urdf", EMBEDDED_URDF)
+            .expect("the embedded description is tested to parse")
+    }
+
+    /// A description from a URDF file.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, DescriptionError> {
+        let text = std::fs::read_to_string(path).map_err(|source| DescriptionError::Read {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_urdf(&path.display().to_string(), &text)
+    }
+
+    /// A description from URDF text; `path` names it in errors.
+    pub fn from_urdf(path: &str, text: &str) -> Result<Self, DescriptionError> {
+        let robot = urdf_rs::read_from_string(text).map_err(|e| DescriptionError::Urdf {
+            path: path.to_owned(),
+            why: e.to_string(),
+        })?;
+        let mut joints = Vec::with_capacity(18);
+        for (i, &name) in JOINT_NAMES.iter().enumerate() {
+            let id = i as u8 + 1;
+            let bad = |why: String| DescriptionError::Joint {
+                path: path.to_owned(),
+                joint: name,
+                id,
+                why,
+            };
+            let j = robot
+                .joints
+                .iter()
+                .find(|j| j.name == name)
+                .ok_or_else(|| bad("missing".into()))?;
+            if !matches!(j.joint_type, urdf_rs::JointType::Revolute) {
+                return Err(bad(format!("is {:?}, a servo joint is revolute", j.joint_type)));
+            }
+            let (lo, hi) = (j.limit.lower, j.limit.upper);
+            let range = ax12::RANGE_DEG.to_radians() / 2.0;
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(bad(format!("limits {lo}..{hi} are not a range")));
+            }
+            if lo < -range - 1e-9 || hi > range + 1e-9 {
+                return Err(bad(format!(
+                    "limits {lo:.3}..{hi:.3} rad go beyond the servo's +-{range:.3}"
+                )));
+            }
+            let raw = |rad: f64| {
+                ax12::rad_to_position(rad.clamp(-range, range))
+                    .expect("clamped to the servo's range")
+            };
+            // rounded inwards: a clamped goal never lies outside the limit
+            let (mut lower, mut upper) = (raw(lo), raw(hi));
+            if ax12::position_to_rad(lower) < lo - 1e-9 {
+                lower += 1;
+            }
+            if ax12::position_to_rad(upper) > hi + 1e-9 {
+                upper -= 1;
+            }
+            joints.push(Joint {
+                id,
+                name,
+                lower_rad: lo,
+                upper_rad: hi,
+                lower,
+                upper,
+            });
+        }
+        let joints: [Joint; 18] = joints.try_into().expect("one per name");
+        Ok(Self { joints })
+    }
+
+    /// The joint of servo `id`.
+    pub fn joint(&self, id: u8) -> Option<&Joint> {
+        id.checked_sub(1)
+            .and_then(|i| self.joints.get(usize::from(i)))
+    }
+
+    /// `goal` for servo `id` within its joint's limits, and whether it had to be clamped.
+    /// An ID that is no joint is held at the middle of the range, clamped.
+    pub fn clamp(&self, id: u8, goal: u16) -> (u16, bool) {
+        match self.joint(id) {
+            Some(j) => {
+                let c = goal.clamp(j.lower, j.upper);
+                (c, c != goal)
+            }
+            None => (512, goal != 512),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_embedded_description_has_18_joints_within_the_servo_range() {
+        let b = Bioloid::embedded();
+        for (i, j) in b.joints.iter().enumerate() {
+            assert_eq!(usize::from(j.id), i + 1);
+            assert!(j.lower < 512 && j.upper > 512, "{j:?}");
+            assert!(ax12::position_to_rad(j.lower) >= j.lower_rad - 1e-9, "{j:?}");
+            assert!(ax12::position_to_rad(j.upper) <= j.upper_rad + 1e-9, "{j:?}");
+        }
+        let knee = b.joint(13).unwrap();
+        assert_eq!(knee.name, "r_knee");
+        assert_eq!(b.clamp(13, 1023), (knee.upper, true));
+        assert_eq!(b.clamp(13, 0), (knee.lower, true));
+        assert_eq!(b.clamp(13, 600), (600, false));
+        assert_eq!(b.clamp(19, 700), (512, true));
+        assert!(b.joint(0).is_none());
+    }
+
+    #[test]
+    fn a_broken_description_is_refused_by_joint() {
+        let cases = [
+            (EMBEDDED_URDF.replace("\"r_knee\"", "\"r_kneecap\""), "r_knee", "missing"),
+            (
+                EMBEDDED_URDF.replacen("lower=\"-2.2\"", "lower=\"-3.0\"", 1),
+                "r_knee",
+                "beyond",
+            ),
+            (
+                EMBEDDED_URDF.replacen("lower=\"-0.8\"", "lower=\"0.9\"", 1),
+                "r_hip_yaw",
+                "not a range",
+            ),
+            (
+                EMBEDDED_URDF.replacen(
+                    "name=\"l_elbow\" type=\"revolute\"",
+                    "name=\"l_elbow\" type=\"fixed\"",
+                    1,
+                ),
+                "l_elbow",
+                "revolute",
+            ),
+            ("<robot".to_owned(), "", "not a URDF"),
+        ];
+        for (text, joint, why) in cases {
+            let e = Bioloid::from_urdf("mine.urdf", &text).unwrap_err().to_string();
+            assert!(e.contains("mine.urdf") && e.contains(joint) && e.contains(why), "{e}");
+        }
+    }
+}
