@@ -126,7 +126,10 @@ impl Bioloid {
                 .find(|j| j.name == name)
                 .ok_or_else(|| bad("missing".into()))?;
             if !matches!(j.joint_type, urdf_rs::JointType::Revolute) {
-                return Err(bad(format!("is {:?}, a servo joint is revolute", j.joint_type)));
+                return Err(bad(format!(
+                    "is {:?}, a servo joint is revolute",
+                    j.joint_type
+                )));
             }
             let (lo, hi) = (j.limit.lower, j.limit.upper);
             let range = ax12::RANGE_DEG.to_radians() / 2.0;
@@ -192,8 +195,14 @@ mod tests {
         for (i, j) in b.joints.iter().enumerate() {
             assert_eq!(usize::from(j.id), i + 1);
             assert!(j.lower < 512 && j.upper > 512, "{j:?}");
-            assert!(ax12::position_to_rad(j.lower) >= j.lower_rad - 1e-9, "{j:?}");
-            assert!(ax12::position_to_rad(j.upper) <= j.upper_rad + 1e-9, "{j:?}");
+            assert!(
+                ax12::position_to_rad(j.lower) >= j.lower_rad - 1e-9,
+                "{j:?}"
+            );
+            assert!(
+                ax12::position_to_rad(j.upper) <= j.upper_rad + 1e-9,
+                "{j:?}"
+            );
         }
         let knee = b.joint(13).unwrap();
         assert_eq!(knee.name, "r_knee");
@@ -207,7 +216,11 @@ mod tests {
     #[test]
     fn a_broken_description_is_refused_by_joint() {
         let cases = [
-            (EMBEDDED_URDF.replace("\"r_knee\"", "\"r_kneecap\""), "r_knee", "missing"),
+            (
+                EMBEDDED_URDF.replace("\"r_knee\"", "\"r_kneecap\""),
+                "r_knee",
+                "missing",
+            ),
             (
                 EMBEDDED_URDF.replacen("lower=\"-2.2\"", "lower=\"-3.0\"", 1),
                 "r_knee",
@@ -230,8 +243,13 @@ mod tests {
             ("<robot".to_owned(), "", "not a URDF"),
         ];
         for (text, joint, why) in cases {
-            let e = Bioloid::from_urdf("mine.urdf", &text).unwrap_err().to_string();
-            assert!(e.contains("mine.urdf") && e.contains(joint) && e.contains(why), "{e}");
+            let e = Bioloid::from_urdf("mine.urdf", &text)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("mine.urdf") && e.contains(joint) && e.contains(why),
+                "{e}"
+            );
         }
     }
 }

@@ -2,7 +2,9 @@
 //! played as a keyframe motion on the robot's servos.
 //!
 //! - [`mtn`]: ROBOTIS RoboPlus Motion files (`.mtn`), the format Bioloid owners have.
+//! - [`gestures`]: the thesis's gestures as a built-in library of motion pages.
 //! - [`motion`]: playing a motion's pages in time, with smooth interpolation between keyframes.
 
+pub mod gestures;
 pub mod motion;
 pub mod mtn;
