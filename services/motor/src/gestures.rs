@@ -279,7 +279,7 @@ mod tests {
 
     #[test]
     fn every_gesture_is_a_page_that_plays_to_its_end_within_the_joint_limits() {
-        let lib = library();
+        let lib = std::sync::Arc::new(library());
         let robot = Bioloid::embedded();
         for g in Gesture::ALL {
             let page = lib.page_named(g.name()).expect("a page per gesture");

@@ -5,6 +5,8 @@
 //! finishes the current page and plays its exit page. Times scale by 32 / speed rate, as in
 //! RoboPlus.
 
+use std::sync::Arc;
+
 use crate::mtn::{MotionFile, Page, SLOTS};
 
 /// Why a motion cannot start.
@@ -42,10 +44,10 @@ pub struct Frame {
     pub done: bool,
 }
 
-/// A motion being played.
+/// A motion being played. It shares its file (starting one does not allocate).
 #[derive(Debug, Clone)]
 pub struct Player {
-    file: MotionFile,
+    file: Arc<MotionFile>,
     page: usize,
     repeat: u32,
     step: usize,
@@ -53,6 +55,8 @@ pub struct Player {
     t: f64,
     from: [f64; SLOTS],
     stopping: bool,
+    /// Playing the exit page: it ends the motion, whatever it chains to.
+    exiting: bool,
     done: bool,
 }
 
@@ -63,7 +67,7 @@ fn time_scale(p: &Page) -> f64 {
 
 impl Player {
     /// Plays `file` from page `page`, the servos starting at `from` (their present positions).
-    pub fn new(file: &MotionFile, page: usize, from: [f64; SLOTS]) -> Result<Self, PlayError> {
+    pub fn new(file: &Arc<MotionFile>, page: usize, from: [f64; SLOTS]) -> Result<Self, PlayError> {
         file.page(page).ok_or(PlayError::NoPage(page))?;
         // the start page and every page another one chains to need steps
         let reached = |n: usize| n == page || file.pages.iter().any(|o| o.next == n || o.exit == n);
@@ -78,13 +82,14 @@ impl Player {
             });
         }
         Ok(Self {
-            file: file.clone(),
+            file: Arc::clone(file),
             page,
             repeat: 0,
             step: 0,
             t: 0.0,
             from,
             stopping: false,
+            exiting: false,
             done: false,
         })
     }
@@ -154,36 +159,23 @@ impl Player {
             }
             self.step = 0;
             self.repeat += 1;
-            if self.repeat < repeat && !self.stopping {
+            if self.repeat < repeat && !self.stopping && !self.exiting {
                 continue;
             }
             self.repeat = 0;
             let then = if self.stopping { exit } else { next };
-            if then == 0 || (self.stopping && self.page == exit) {
+            if then == 0 || self.exiting || (self.stopping && self.page == exit) {
                 self.done = true;
                 self.step = steps - 1;
                 return self.frame();
             }
-            if self.stopping {
-                // the exit page plays once, then the motion ends
-                self.stopping = false;
-                self.page = then;
-                self.finish_after_this_page();
-            } else {
-                self.page = then;
-            }
+            // the exit page plays once, then the motion ends
+            self.exiting = self.stopping;
+            self.stopping = false;
+            self.page = then;
         }
         self.done = true;
         self.frame()
-    }
-
-    /// The exit page ends the motion: it does not chain on.
-    fn finish_after_this_page(&mut self) {
-        let page = self.page;
-        if let Some(p) = self.file.pages.iter_mut().find(|p| p.number == page) {
-            p.next = 0;
-            p.repeat = 1;
-        }
     }
 }
 
@@ -192,8 +184,8 @@ mod tests {
     use super::*;
     use crate::mtn::tests::two_pages;
 
-    fn file() -> MotionFile {
-        MotionFile::parse("t.mtn", &two_pages()).unwrap()
+    fn file() -> Arc<MotionFile> {
+        Arc::new(MotionFile::parse("t.mtn", &two_pages()).unwrap())
     }
 
     fn close(a: f64, b: f64) -> bool {
@@ -243,7 +235,7 @@ mod tests {
     fn stopping_finishes_the_page_and_plays_the_exit_page() {
         // a walking loop: page 1 chains to itself; its exit page is 2
         let text = two_pages().replace("play_param=2 0 2 32 32", "play_param=1 2 1 32 32");
-        let f = MotionFile::parse("t.mtn", &text).unwrap();
+        let f = Arc::new(MotionFile::parse("t.mtn", &text).unwrap());
         let mut p = Player::new(&f, 1, [512.0; SLOTS]).unwrap();
         // it loops for as long as nobody stops it
         for _ in 0..40 {
@@ -267,7 +259,7 @@ mod tests {
             PlayError::NoPage(3)
         );
         let text = two_pages().replace("step=512", "x=512");
-        let f = MotionFile::parse("t.mtn", &text).unwrap();
+        let f = Arc::new(MotionFile::parse("t.mtn", &text).unwrap());
         let e = Player::new(&f, 1, [512.0; SLOTS]).unwrap_err();
         assert!(e.to_string().contains("page 2 (rest) has no steps"), "{e}");
     }
