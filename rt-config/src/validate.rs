@@ -320,6 +320,8 @@ mod tests {
         let order = c.start_order();
         let at = |name: &str| order.iter().position(|d| d == name).expect("listed");
         assert!(at("kinect") < at("b") && at("b") < at("a"), "{order:?}");
-        assert_eq!(order.len(), 4, "{order:?}");
+        assert!(at("limbic") < at("motor"), "{order:?}");
+        // kinect, limbic and motor from the defaults, and the two here
+        assert_eq!(order.len(), 5, "{order:?}");
     }
 }

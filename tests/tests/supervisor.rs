@@ -105,7 +105,7 @@ fn sigterm_stops_every_daemon_in_reverse_start_order() {
     );
     let mut sup = sys.supervisor();
     sup.wait_json("all running", SOON, |v| {
-        running(v, &["kinect", "perception", "limbic"])
+        running(v, &["kinect", "perception", "limbic", "motor"])
     });
     sup.signal(libc::SIGTERM);
     assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
@@ -118,8 +118,15 @@ fn sigterm_stops_every_daemon_in_reverse_start_order() {
             .map(|v| v["daemon"].as_str().unwrap().to_owned())
             .collect()
     };
-    assert_eq!(names("started"), ["kinect", "perception", "limbic"]);
-    assert_eq!(names("stopped"), ["limbic", "perception", "kinect"]);
+    // the motor daemon (the real one, on its in-process virtual bus) comes after the limbic one
+    assert_eq!(
+        names("started"),
+        ["kinect", "perception", "limbic", "motor"]
+    );
+    assert_eq!(
+        names("stopped"),
+        ["motor", "limbic", "perception", "kinect"]
+    );
     for v in events.iter().filter(|v| v["event"] == "stopped") {
         assert_eq!(v["clean"], true, "{v}");
         assert_eq!(v["code"], 0, "{v}");
@@ -134,7 +141,7 @@ fn a_second_run_after_a_crashed_one_starts_cleanly() {
     // up the dead node itself, before the second run can show that it does.
     let sys = System::new(
         "crash",
-        &format!("{FAST}[daemons.limbic]\nenabled = false\n"),
+        &format!("{FAST}[daemons.limbic]\nenabled = false\n[daemons.motor]\nenabled = false\n"),
     );
     let mut crashed = sys.supervisor();
     let kinect = crashed.wait_json("kinect started", SOON, |v| is(v, "started", "kinect"));
