@@ -51,8 +51,12 @@ pub struct ServoStates {
     pub error: [u8; SERVO_COUNT],
     /// 1 when the servo answered in this read, 0 when it timed out.
     pub responded: [u8; SERVO_COUNT],
-    /// Reserved, zero.
-    pub reserved: [u8; 4],
+    /// What the motor daemon's watchdog allows: 0 playing commands, 1 holding, 2 torque off.
+    pub guard: u8,
+    /// The gesture playing, its number + 1 (`bica_motor::gestures::Gesture`); 0 for none.
+    pub playing: u8,
+    /// Failed bus transactions so far (timeouts, bad replies, I/O errors), saturating.
+    pub bus_errors: u16,
 }
-crate::impl_frame!(ServoStates, "bica.ServoStates", 1);
+crate::impl_frame!(ServoStates, "bica.ServoStates", 2);
 crate::assert_frame_size!(ServoStates, 32 + 3 * 36 + 4 * 18 + 4);

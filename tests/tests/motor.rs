@@ -10,30 +10,94 @@ use bica_shm_types::{ActionSelection, ServoStates};
 use bica_tests::{Proc, SOON, System, daemon_in, wait_until};
 
 fn config(port: &str, extra_args: &str) -> String {
+    config_with(port, 5000, 0, extra_args)
+}
+
+fn config_with(port: &str, hold_ms: u64, limp_ms: u64, extra_args: &str) -> String {
     format!(
         "[supervisor]\nstatus_interval_ms = 200\n\
          [daemons.kinect]\nenabled = false\n\
          [daemons.limbic]\nenabled = false\n\
          [daemons.motor]\nperiod_us = 10000\n\
-         args = [\"--port\", \"{port}\", \"--hold-after-ms\", \"5000\", \"--limp-after-ms\", \"0\"{extra_args}]\n"
+         args = [\"--port\", \"{port}\", \"--hold-after-ms\", \"{hold_ms}\", \"--limp-after-ms\", \"{limp_ms}\"{extra_args}]\n"
     )
 }
 
-/// `bica sim servos` linked at `dir/servos`; returns the process and the link.
-fn sim(sys: &System) -> (Proc, String) {
+/// `bica sim servos` linked at `dir/servos`, with extra options; returns the process and the
+/// link.
+fn sim_with(sys: &System, extra: &[&str]) -> (Proc, String) {
     let link = sys.dir.join("servos");
-    let mut p = Proc::spawn(sys.bica(&[
+    let eeprom = sys.dir.join("servos.eeprom");
+    let mut args = vec![
         "sim",
         "servos",
         "--status-every-s",
         "0",
         "--eeprom",
-        sys.dir.join("servos.eeprom").to_str().unwrap(),
+        eeprom.to_str().unwrap(),
         "--link",
         link.to_str().unwrap(),
-    ]));
+    ];
+    args.extend_from_slice(extra);
+    let mut p = Proc::spawn(sys.bica(&args));
     p.wait_line("the port", SOON, |l| l.starts_with("/dev/"));
     (p, link.display().to_string())
+}
+
+fn sim(sys: &System) -> (Proc, String) {
+    sim_with(sys, &[])
+}
+
+/// Subscribes, starts the supervisor, waits for the motor daemon and all 18 servos answering.
+fn start(
+    sys: &System,
+) -> (
+    Proc,
+    bica_runtime::FramePublisher<ActionSelection>,
+    bica_runtime::FrameSubscriber<ServoStates>,
+    bica_runtime::Ipc,
+) {
+    let ipc = sys.ipc("test");
+    let choices = ipc
+        .publisher::<ActionSelection>(sys.config.stream("action_selection").unwrap())
+        .unwrap();
+    let mut states = ipc
+        .subscriber::<ServoStates>(sys.config.stream("servo_states").unwrap())
+        .unwrap();
+    let mut sup = sys.supervisor();
+    sup.wait_json("the motor daemon running", SOON, |v| {
+        v["event"] == "status" && running(v, "motor")
+    });
+    wait_until("all 18 servos answering", SOON, || {
+        states
+            .latest()
+            .unwrap()
+            .is_some_and(|s| s.payload().responded.iter().all(|&r| r == 1))
+    });
+    (sup, choices, states, ipc)
+}
+
+/// A motion file whose `clapping` page moves only servo 13 (the right knee) through `steps`
+/// (position, pause s, time s).
+fn knee_file(dir: &std::path::Path, steps: &[(u16, f64, f64)]) -> std::path::PathBuf {
+    let mut text = format!(
+        "type=motion\nversion=1.01\nenable={}\npage_begin\nname=clapping\ncompliance={}\n\
+         play_param=0 0 1 32 32\n",
+        (0..26)
+            .map(|i| if i == 13 { "1" } else { "0" })
+            .collect::<Vec<_>>()
+            .join(" "),
+        vec!["5"; 26].join(" "),
+    );
+    for &(pos, pause, time) in steps {
+        let mut step: Vec<String> = vec!["512".into(); 26];
+        step[13] = pos.to_string();
+        text.push_str(&format!("step={} {pause} {time}\n", step.join(" ")));
+    }
+    text.push_str("page_end\n");
+    let file = dir.join("mine.mtn");
+    std::fs::write(&file, text).unwrap();
+    file
 }
 
 fn running(status: &serde_json::Value, name: &str) -> bool {
@@ -191,4 +255,164 @@ fn an_out_of_range_goal_is_clamped_and_an_unplugged_bus_is_survived() {
     );
     sup.signal(libc::SIGINT);
     assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
+}
+
+#[test]
+fn a_written_motion_file_plays_its_pages_on_time() {
+    let probe = System::new("motor-mtn", "");
+    let (mut bus, link) = sim(&probe);
+    // the knee out to 600 in 0.5 s, held 0.5 s, back in 0.5 s
+    let file = knee_file(&probe.dir, &[(600, 0.5, 0.5), (512, 0.0, 0.5)]);
+    let sys = System::new(
+        "motor-mtn-run",
+        &config(&link, &format!(", \"--motions\", \"{}\"", file.display())),
+    );
+    let (mut sup, mut choices, mut states, _ipc) = start(&sys);
+    let begun = Instant::now();
+    choices.publish(0, |a| a.tick = 3).unwrap();
+    let (mut reached, mut left, mut home) = (None, None, None);
+    let mut playing_seen = false;
+    wait_until("out, held and home", SOON, || {
+        if let Some(s) = states.latest().unwrap() {
+            let s = *s.payload();
+            let knee = s.present_position[12];
+            playing_seen |= s.playing == 1;
+            let t = begun.elapsed();
+            if knee >= 598 && reached.is_none() {
+                reached = Some(t);
+            }
+            if reached.is_some() && knee < 590 && left.is_none() {
+                left = Some(t);
+            }
+            if left.is_some() && knee <= 514 && home.is_none() {
+                home = Some(t);
+            }
+        }
+        home.is_some()
+    });
+    let (reached, left) = (reached.unwrap(), left.unwrap());
+    assert!(
+        playing_seen,
+        "the frame named the gesture playing (clapping = 1)"
+    );
+    // the plan: there at 0.5 s, away from 1.0 s; never sooner, a little later is the bus's lag
+    assert!(
+        reached >= Duration::from_millis(400),
+        "reached at {reached:?}"
+    );
+    assert!(left >= Duration::from_millis(1000), "left at {left:?}");
+    assert!(
+        left - reached >= Duration::from_millis(350),
+        "held {:?}",
+        left - reached
+    );
+    sup.signal(libc::SIGINT);
+    assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
+    bus.signal(libc::SIGINT);
+    bus.wait_exit(SOON);
+}
+
+#[test]
+fn the_watchdog_holds_then_goes_limp_without_fresh_commands() {
+    let probe = System::new("motor-dog", "");
+    let (mut bus, link) = sim(&probe);
+    // a slow knee bend: 3 s out; the watchdog holds after 400 ms and goes limp after 1.5 s
+    let file = knee_file(&probe.dir, &[(700, 0.0, 3.0)]);
+    let sys = System::new(
+        "motor-dog-run",
+        &config_with(
+            &link,
+            400,
+            1500,
+            &format!(", \"--motions\", \"{}\"", file.display()),
+        ),
+    );
+    let (mut sup, mut choices, mut states, _ipc) = start(&sys);
+    choices.publish(0, |a| a.tick = 9).unwrap();
+    let mut saw = [false; 3];
+    let mut held_at = None;
+    wait_until("active, holding, limp", SOON, || {
+        if let Some(s) = states.latest().unwrap() {
+            let s = *s.payload();
+            saw[usize::from(s.guard.min(2))] = true;
+            if s.guard == 1 && held_at.is_none() {
+                held_at = Some(s.present_position[12]);
+            }
+        }
+        saw[2]
+    });
+    assert!(saw[0] && saw[1], "{saw:?}");
+    // holding stopped the bend well short of 700
+    let held = held_at.unwrap();
+    assert!(held < 650, "held at {held}");
+    let last = states.latest().unwrap().map(|s| *s.payload());
+    if let Some(s) = last {
+        assert_eq!(s.playing, 0, "nothing plays when limp");
+    }
+    // a fresh command brings it back
+    choices.publish(0, |a| a.tick = 10).unwrap();
+    wait_until("active again", SOON, || {
+        states
+            .latest()
+            .unwrap()
+            .is_some_and(|s| s.payload().guard == 0)
+    });
+    sup.signal(libc::SIGINT);
+    assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
+    bus.signal(libc::SIGINT);
+    bus.wait_exit(SOON);
+}
+
+#[test]
+fn corrupted_and_missing_replies_are_survived_and_counted() {
+    let probe = System::new("motor-faults", "");
+    let (mut bus, link) = sim_with(
+        &probe,
+        &["--drop-replies", "0.2", "--corrupt-replies", "0.2"],
+    );
+    let sys = System::new("motor-faults-run", &config(&link, ""));
+    let ipc = sys.ipc("test");
+    let mut choices = ipc
+        .publisher::<ActionSelection>(sys.config.stream("action_selection").unwrap())
+        .unwrap();
+    let mut states = ipc
+        .subscriber::<ServoStates>(sys.config.stream("servo_states").unwrap())
+        .unwrap();
+    let mut sup = sys.supervisor();
+    // each servo answers now and then, and the errors are counted
+    let mut answered = [false; 18];
+    let mut errors = 0;
+    wait_until("every servo heard from, errors counted", SOON, || {
+        if let Some(s) = states.latest().unwrap() {
+            let s = *s.payload();
+            for (a, &r) in answered.iter_mut().zip(&s.responded) {
+                *a |= r == 1;
+            }
+            errors = s.bus_errors;
+        }
+        answered.iter().all(|&a| a) && errors >= 10
+    });
+    // and a gesture still gets through: opening the arms moves servo 3 out
+    choices
+        .publish(0, |a| {
+            a.tick = 1;
+            a.gesture = 4;
+        })
+        .unwrap();
+    wait_until("the right arm out", SOON, || {
+        states
+            .latest()
+            .unwrap()
+            .is_some_and(|s| s.payload().present_position[2] > 700)
+    });
+    let status = sup.wait_json("a status", SOON, |v| v["event"] == "status");
+    assert_eq!(
+        daemon_in(&status, "motor").unwrap()["restarts"],
+        0,
+        "{status}"
+    );
+    sup.signal(libc::SIGINT);
+    assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
+    bus.signal(libc::SIGINT);
+    bus.wait_exit(SOON);
 }

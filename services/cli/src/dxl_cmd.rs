@@ -11,7 +11,7 @@ use anyhow::{Context, bail};
 use bica_hw::dynamixel::ax12::{self, Register, registers as r};
 use bica_hw::dynamixel::bus::{Bus, BusConfig};
 use bica_hw::dynamixel::ids::parse_ids;
-use bica_hw::dynamixel::virtual_bus::{VirtualBus, VirtualBusConfig};
+use bica_hw::dynamixel::virtual_bus::{Faults, VirtualBus, VirtualBusConfig};
 
 /// What `bica sim` runs.
 #[derive(Debug, clap::Subcommand)]
@@ -34,6 +34,18 @@ pub enum SimCommand {
         /// Seconds between status lines on stderr (0: none).
         #[arg(long, default_value_t = 5.0)]
         status_every_s: f64,
+        /// Fault injection: the probability (0-1) that a reply is not sent.
+        #[arg(long, default_value_t = 0.0)]
+        drop_replies: f64,
+        /// Fault injection: the probability (0-1) that a reply's checksum is corrupted.
+        #[arg(long, default_value_t = 0.0)]
+        corrupt_replies: f64,
+        /// Fault injection: extra delay before every reply, microseconds.
+        #[arg(long, default_value_t = 0)]
+        delay_us: u32,
+        /// Fault injection: echo every instruction back, as adapters without echo suppression do.
+        #[arg(long)]
+        echo: bool,
     },
 }
 
@@ -152,7 +164,20 @@ pub fn run_sim(command: SimCommand) -> anyhow::Result<()> {
         eeprom,
         link,
         status_every_s,
+        drop_replies,
+        corrupt_replies,
+        delay_us,
+        echo,
     } = command;
+    for (name, p) in [
+        ("--drop-replies", drop_replies),
+        ("--corrupt-replies", corrupt_replies),
+    ] {
+        anyhow::ensure!(
+            (0.0..=1.0).contains(&p),
+            "{name} is a probability (0-1), got {p}"
+        );
+    }
     let ids = parse_ids(&ids).map_err(|e| anyhow::anyhow!("--ids: {e}"))?;
     anyhow::ensure!(
         status_every_s.is_finite() && status_every_s >= 0.0,
@@ -169,6 +194,12 @@ pub fn run_sim(command: SimCommand) -> anyhow::Result<()> {
         eeprom_file: Some(eeprom.clone()),
         seed: 1,
     })?;
+    bus.set_faults(Faults {
+        drop_reply: drop_replies,
+        corrupt_reply: corrupt_replies,
+        delay_us,
+        echo,
+    });
     if let Some(link) = &link {
         let _ = std::fs::remove_file(link);
         std::os::unix::fs::symlink(bus.path(), link)

@@ -97,6 +97,8 @@ struct BusHealth {
     cycles: AtomicU64,
     failures: AtomicU64,
     reopens: AtomicU64,
+    /// Failed transactions (timeouts, bad replies, I/O errors).
+    errors: AtomicU64,
 }
 
 struct BusThread {
@@ -137,6 +139,7 @@ fn serve_bus(
     let mut next_read = 0usize;
     let mut written: Option<([u16; SERVO_COUNT], bool)> = None;
     let mut command: Option<Command> = None;
+    let mut alarms = [0u8; SERVO_COUNT];
     while !stop.load(Ordering::Relaxed) {
         let started = Instant::now();
         while let Some(c) = commands.pop() {
@@ -205,12 +208,23 @@ fn serve_bus(
                 Err(bica_hw::dynamixel::bus::BusError::Io { .. }) => {
                     state.responded[i] = 0;
                     failed = true;
+                    health.errors.fetch_add(1, Ordering::Relaxed);
                     break;
                 }
                 Err(_) => {
                     state.responded[i] = 0;
                     failed = true;
+                    health.errors.fetch_add(1, Ordering::Relaxed);
                 }
+            }
+            // alarms are reported here, off the loop, when they change
+            if state.error[i] != alarms[i] {
+                if state.error[i] != 0 {
+                    tracing::warn!(servo = i + 1, "servo alarm: {}", ErrorBits(state.error[i]));
+                } else {
+                    tracing::info!(servo = i + 1, "servo alarm cleared");
+                }
+                alarms[i] = state.error[i];
             }
         }
         let _ = seen.force_push(state);
@@ -244,6 +258,7 @@ struct Motor {
     library: Arc<MotionFile>,
     pages: [usize; Gesture::ALL.len()],
     player: Option<Player>,
+    playing: Option<Gesture>,
     watchdog: Watchdog,
     started_ns: u64,
     dt_s: f64,
@@ -290,6 +305,7 @@ impl Task for Motor {
                     let from = self.goals_as_slots();
                     let page = self.pages[g as usize];
                     self.player = Player::new(&self.library, page, from).ok();
+                    self.playing = Some(g);
                 }
             }
         }
@@ -328,6 +344,20 @@ impl Task for Motor {
             torque_on: guard != Guard::Limp && self.have_seen,
         });
         let seen = self.seen;
+        let guard = match guard {
+            Guard::Active => 0,
+            Guard::Holding => 1,
+            Guard::Limp => 2,
+        };
+        let playing = self
+            .playing
+            .filter(|_| self.player.is_some())
+            .map_or(0, |g| g as u8 + 1);
+        let bus_errors = self
+            .health
+            .errors
+            .load(Ordering::Relaxed)
+            .min(u64::from(u16::MAX)) as u16;
         self.states.publish(tick.woke_ns, |s| {
             s.present_position = seen.position;
             s.present_speed = seen.speed;
@@ -336,6 +366,9 @@ impl Task for Motor {
             s.temperature = seen.temperature;
             s.error = seen.error;
             s.responded = seen.responded;
+            s.guard = guard;
+            s.playing = playing;
+            s.bus_errors = bus_errors;
         })?;
         Ok(())
     }
@@ -447,6 +480,7 @@ fn main() -> ExitCode {
                 library,
                 pages,
                 player: None,
+                playing: None,
                 watchdog: Watchdog::new(options.hold_after_ms, options.limp_after_ms),
                 started_ns: now_ns(),
                 dt_s: period.as_secs_f64(),
