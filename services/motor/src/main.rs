@@ -27,7 +27,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use bica_hw::bioloid::Bioloid;
-use bica_hw::dynamixel::ax12::registers as r;
+use bica_hw::dynamixel::ax12::{self, registers as r};
 use bica_hw::dynamixel::bus::{Bus, BusConfig};
 use bica_hw::dynamixel::protocol::{BROADCAST, ErrorBits};
 use bica_hw::dynamixel::virtual_bus::{VirtualBus, VirtualBusConfig};
@@ -75,6 +75,8 @@ struct Options {
 #[derive(Debug, Clone, Copy)]
 struct Command {
     goal: [u16; SERVO_COUNT],
+    /// Moving speed: the planned speed to this goal, so the servo follows the motion's profile.
+    speed: [u16; SERVO_COUNT],
     torque_limit: [u16; SERVO_COUNT],
     torque_on: bool,
 }
@@ -124,6 +126,17 @@ fn open_bus(config: &BusConfig) -> Option<Bus> {
     }
 }
 
+/// A sync write of the same `N` bytes per servo (IDs 1-18) from `address` on, built without
+/// allocating.
+fn sync_write_words<const N: usize>(
+    bus: &mut Bus,
+    address: u8,
+    data: &[[u8; N]; SERVO_COUNT],
+) -> Result<(), bica_hw::dynamixel::bus::BusError> {
+    let entries: [(u8, &[u8]); SERVO_COUNT] = std::array::from_fn(|i| (i as u8 + 1, &data[i][..]));
+    bus.sync_write(address, N as u8, &entries)
+}
+
 /// The bus thread: the only writer to the port.
 fn serve_bus(
     config: BusConfig,
@@ -162,13 +175,10 @@ fn serve_bus(
         };
         let mut failed = false;
         if let Some(c) = command {
-            // torque and limits when they change, goals every cycle
+            // torque and limits when they change, goals and speeds every cycle
             if written != Some((c.torque_limit, c.torque_on)) {
-                let limits: Vec<[u8; 2]> = c.torque_limit.iter().map(|t| t.to_le_bytes()).collect();
-                let entries: Vec<(u8, &[u8])> = (1..=SERVO_COUNT as u8)
-                    .zip(limits.iter().map(|l| &l[..]))
-                    .collect();
-                failed |= b.sync_write(r::TORQUE_LIMIT.address, 2, &entries).is_err();
+                let limits = c.torque_limit.map(u16::to_le_bytes);
+                failed |= sync_write_words(b, r::TORQUE_LIMIT.address, &limits).is_err();
                 failed |= b
                     .write(
                         BROADCAST,
@@ -179,11 +189,14 @@ fn serve_bus(
                 written = Some((c.torque_limit, c.torque_on));
             }
             if c.torque_on {
-                let goals: Vec<[u8; 2]> = c.goal.iter().map(|g| g.to_le_bytes()).collect();
-                let entries: Vec<(u8, &[u8])> = (1..=SERVO_COUNT as u8)
-                    .zip(goals.iter().map(|g| &g[..]))
-                    .collect();
-                failed |= b.sync_write(r::GOAL_POSITION.address, 2, &entries).is_err();
+                // goal position and moving speed are adjacent (30-33): one packet for both
+                let mut both = [[0u8; 4]; SERVO_COUNT];
+                for (i, b4) in both.iter_mut().enumerate() {
+                    let [g0, g1] = c.goal[i].to_le_bytes();
+                    let [s0, s1] = c.speed[i].to_le_bytes();
+                    *b4 = [g0, g1, s0, s1];
+                }
+                failed |= sync_write_words(b, r::GOAL_POSITION.address, &both).is_err();
             }
         }
         // round-robin reads in the time left (keeping a fifth of the period in hand)
@@ -253,6 +266,10 @@ fn serve_bus(
     }
 }
 
+/// The moving speed of a servo holding its goal (about 11 rpm): a servo pushed away comes back
+/// without a snap.
+const HOLD_SPEED: u16 = 100;
+
 struct Motor {
     robot: Bioloid,
     library: Arc<MotionFile>,
@@ -264,6 +281,7 @@ struct Motor {
     dt_s: f64,
     cool_torque: u16,
     goal: [u16; SERVO_COUNT],
+    last_goal: [u16; SERVO_COUNT],
     torque_limit: [u16; SERVO_COUNT],
     seen: Seen,
     have_seen: bool,
@@ -289,6 +307,7 @@ impl Task for Motor {
                 for i in 0..SERVO_COUNT {
                     if s.responded[i] == 1 {
                         self.goal[i] = s.position[i];
+                        self.last_goal[i] = s.position[i];
                     }
                 }
             }
@@ -333,13 +352,23 @@ impl Task for Motor {
                 self.player = None;
             }
         }
+        let mut speed = [HOLD_SPEED; SERVO_COUNT];
         for i in 0..SERVO_COUNT {
             let (c, was) = self.robot.clamp(i as u8 + 1, self.goal[i]);
             self.goal[i] = c;
             self.clamped += u64::from(was);
+            // the step to this goal over one period, as a moving speed (0.111 rpm units); at
+            // least the hold speed, so a servo pushed off its goal returns gently
+            let step = f64::from(c.abs_diff(self.last_goal[i]));
+            let rad_s = step * (300f64 / 1023.0).to_radians() / self.dt_s;
+            speed[i] = ax12::rad_s_to_speed(rad_s.min(11.0))
+                .unwrap_or(1023)
+                .max(HOLD_SPEED);
         }
+        self.last_goal = self.goal;
         let _ = self.commands.force_push(Command {
             goal: self.goal,
+            speed,
             torque_limit: self.torque_limit,
             torque_on: guard != Guard::Limp && self.have_seen,
         });
@@ -486,6 +515,7 @@ fn main() -> ExitCode {
                 dt_s: period.as_secs_f64(),
                 cool_torque: options.cool_torque.min(1023),
                 goal: [512; SERVO_COUNT],
+                last_goal: [512; SERVO_COUNT],
                 torque_limit: [1023; SERVO_COUNT],
                 seen: Seen::default(),
                 have_seen: false,
