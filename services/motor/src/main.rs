@@ -353,7 +353,7 @@ impl Task for Motor {
             }
         }
         let mut speed = [HOLD_SPEED; SERVO_COUNT];
-        for i in 0..SERVO_COUNT {
+        for (i, sp) in speed.iter_mut().enumerate() {
             let (c, was) = self.robot.clamp(i as u8 + 1, self.goal[i]);
             self.goal[i] = c;
             self.clamped += u64::from(was);
