@@ -361,7 +361,7 @@ impl Task for Motor {
             // least the hold speed, so a servo pushed off its goal returns gently
             let step = f64::from(c.abs_diff(self.last_goal[i]));
             let rad_s = step * (300f64 / 1023.0).to_radians() / self.dt_s;
-            speed[i] = ax12::rad_s_to_speed(rad_s.min(11.0))
+            *sp = ax12::rad_s_to_speed(rad_s.min(11.0))
                 .unwrap_or(1023)
                 .max(HOLD_SPEED);
         }
