@@ -416,3 +416,42 @@ fn corrupted_and_missing_replies_are_survived_and_counted() {
     bus.signal(libc::SIGINT);
     bus.wait_exit(SOON);
 }
+
+#[test]
+fn bica_motor_lists_plays_and_draws_the_gestures() {
+    let sys = System::new("motor-cli", "");
+    let run = |args: &[&str]| {
+        let mut all = vec!["motor"];
+        all.extend_from_slice(args);
+        let mut p = Proc::spawn(sys.bica(&all));
+        let ok = p.wait_exit(SOON).success();
+        (ok, p.transcript())
+    };
+    let (ok, out) = run(&["gestures"]);
+    assert!(ok, "{out}");
+    assert_eq!(
+        out.lines().filter(|l| l.contains(" page ")).count(),
+        13,
+        "{out}"
+    );
+    // the salute moves the right arm only (servos 1, 3, 5), and the CSV says so
+    let (ok, out) = run(&["play", "salute"]);
+    assert!(ok, "{out}");
+    let ids: std::collections::BTreeSet<&str> = out
+        .lines()
+        .filter_map(|l| l.strip_prefix("out| "))
+        .skip(1)
+        .filter_map(|l| l.split(',').nth(1))
+        .collect();
+    assert_eq!(
+        ids.into_iter().collect::<Vec<_>>(),
+        ["1", "3", "5"],
+        "{out}"
+    );
+    let png = sys.dir.join("salute.png");
+    let (ok, out) = run(&["play", "salute", "--plot", png.to_str().unwrap()]);
+    assert!(ok, "{out}");
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    let (ok, out) = run(&["play", "moonwalk"]);
+    assert!(!ok && out.contains("no page `moonwalk`"), "{out}");
+}

@@ -11,6 +11,7 @@ use bica_runtime::daemon::{init_logging, load_config};
 
 mod dxl_cmd;
 mod limbic_cmd;
+mod motor_cmd;
 mod neural_cmd;
 
 #[derive(Debug, Parser)]
@@ -61,6 +62,11 @@ enum Command {
     Dxl {
         #[command(subcommand)]
         command: dxl_cmd::DxlCommand,
+    },
+    /// The gesture library offline: list the gestures, play one and print or draw it.
+    Motor {
+        #[command(subcommand)]
+        command: motor_cmd::MotorCommand,
     },
     /// The limbic system: watch the running daemon, or compare its two models offline.
     Limbic {
@@ -164,6 +170,10 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Limbic { command } => {
             let config = load_config(cli.config.as_deref())?;
             limbic_cmd::run(&config, command)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Motor { command } => {
+            motor_cmd::run(command)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Sim { command } => {
