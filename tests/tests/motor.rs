@@ -246,6 +246,13 @@ fn an_out_of_range_goal_is_clamped_and_an_unplugged_bus_is_survived() {
             .unwrap()
             .is_some_and(|s| s.payload().responded.iter().all(|&r| r == 0))
     });
+    // and the failed reads are counted
+    wait_until("bus errors counted", SOON, || {
+        states
+            .latest()
+            .unwrap()
+            .is_some_and(|s| s.payload().bus_errors > 0)
+    });
     let status = sup.wait_json("a status", SOON, |v| v["event"] == "status");
     assert!(running(&status, "motor"), "{status}");
     assert_eq!(
