@@ -109,27 +109,10 @@ fn a_chosen_gesture_plays_on_the_virtual_servos_and_torque_goes_off_at_shutdown(
     let probe = System::new("motor-probe", "");
     let (mut bus, link) = sim(&probe);
     let sys = System::new("motor", &config(&link, ""));
-    let ipc = sys.ipc("test");
-    let mut choices = ipc
-        .publisher::<ActionSelection>(sys.config.stream("action_selection").unwrap())
-        .unwrap();
-    let mut states = ipc
-        .subscriber::<ServoStates>(sys.config.stream("servo_states").unwrap())
-        .unwrap();
-    let mut sup = sys.supervisor();
-    sup.wait_json("the motor daemon running", SOON, |v| {
-        v["event"] == "status" && running(v, "motor")
-    });
-    let mut last = None;
-    wait_until("all 18 servos answering", SOON, || {
-        if let Some(s) = states.latest().unwrap() {
-            last = Some(*s.payload());
-        }
-        last.is_some_and(|s| s.responded.iter().all(|&r| r == 1))
-    });
+    let (mut sup, mut choices, mut states, _ipc) = start(&sys);
     // a4 would hide the face; a3 opens both arms: gesture 4, shoulder roll (servos 3 and 4)
     // out by 1.3 rad from 0.5 s to 1.3 s, held 0.8 s, then home
-    let start = Instant::now();
+    let begun = Instant::now();
     choices
         .publish(0, |a| {
             a.tick = 1;
@@ -144,7 +127,7 @@ fn a_chosen_gesture_plays_on_the_virtual_servos_and_torque_goes_off_at_shutdown(
             let right = s.present_position[2];
             widest = widest.max(right);
             if right >= 512 + 126 && half_at.is_none() {
-                half_at = Some(start.elapsed());
+                half_at = Some(begun.elapsed());
             }
             left = left.min(s.present_position[3]);
             widest > 700 && right < 530
@@ -184,42 +167,12 @@ fn an_out_of_range_goal_is_clamped_and_an_unplugged_bus_is_survived() {
     let probe = System::new("motor-probe2", "");
     let (mut bus, link) = sim(&probe);
     // a motion file whose clapping page sends the right knee (servo 13) to 1023
-    let mut step: Vec<String> = vec!["512".into(); 26];
-    step[13] = "1023".into();
-    let mtn = format!(
-        "type=motion\nversion=1.01\nenable={}\npage_begin\nname=clapping\ncompliance={}\n\
-         play_param=0 0 1 32 32\nstep={} 0.5 0.5\npage_end\n",
-        (0..26)
-            .map(|i| if i == 13 { "1" } else { "0" })
-            .collect::<Vec<_>>()
-            .join(" "),
-        vec!["5"; 26].join(" "),
-        step.join(" ")
-    );
-    let file = probe.dir.join("mine.mtn");
-    std::fs::write(&file, mtn).unwrap();
+    let file = knee_file(&probe.dir, &[(1023, 0.5, 0.5)]);
     let sys = System::new(
         "motor2",
         &config(&link, &format!(", \"--motions\", \"{}\"", file.display())),
     );
-    let ipc = sys.ipc("test");
-    let mut choices = ipc
-        .publisher::<ActionSelection>(sys.config.stream("action_selection").unwrap())
-        .unwrap();
-    let mut states = ipc
-        .subscriber::<ServoStates>(sys.config.stream("servo_states").unwrap())
-        .unwrap();
-    let mut sup = sys.supervisor();
-    sup.wait_json("the motor daemon running", SOON, |v| {
-        v["event"] == "status" && running(v, "motor")
-    });
-    let mut last = None;
-    wait_until("all 18 servos answering", SOON, || {
-        if let Some(s) = states.latest().unwrap() {
-            last = Some(*s.payload());
-        }
-        last.is_some_and(|s| s.responded.iter().all(|&r| r == 1))
-    });
+    let (mut sup, mut choices, mut states, _ipc) = start(&sys);
     choices
         .publish(0, |a| {
             a.tick = 7;
