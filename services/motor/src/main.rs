@@ -366,12 +366,17 @@ impl Task for Motor {
                 .max(HOLD_SPEED);
         }
         self.last_goal = self.goal;
-        let _ = self.commands.force_push(Command {
-            goal: self.goal,
-            speed,
-            torque_limit: self.torque_limit,
-            torque_on: guard != Guard::Limp && self.have_seen,
-        });
+        // Nothing is commanded before the servos' positions are known: not even torque off, so
+        // a robot standing under torque (a restarted daemon) keeps standing, and then holds
+        // where it is.
+        if self.have_seen {
+            let _ = self.commands.force_push(Command {
+                goal: self.goal,
+                speed,
+                torque_limit: self.torque_limit,
+                torque_on: guard != Guard::Limp,
+            });
+        }
         let seen = self.seen;
         let guard = match guard {
             Guard::Active => 0,
