@@ -132,7 +132,10 @@ fn corrupted_missing_and_echoed_replies_and_an_unplugged_port_are_survived_and_c
     });
     let e = bus.read_register(1, r::PRESENT_POSITION).unwrap_err();
     assert!(matches!(e, BusError::Timeout { attempts: 3, .. }), "{e}");
-    assert_eq!(bus.counters().bad_checksums, 3);
+    assert_eq!(
+        (bus.counters().bad_checksums, bus.counters().timeouts),
+        (3, 0)
+    );
     assert!(
         e.to_string().contains("servo 1") && e.to_string().contains("READ"),
         "{e}"

@@ -355,8 +355,12 @@ impl Bus {
             self.decoder.clear();
             let _ = serialport::SerialPort::clear(&self.port, serialport::ClearBuffer::Input);
             self.send(p)?;
+            let bad_before = self.counters.bad_checksums;
             let Some(r) = self.await_reply(p, reply_id, Instant::now() + timeout)? else {
-                self.counters.timeouts += 1;
+                // a damaged reply is counted as such, not as a timeout too
+                if self.counters.bad_checksums == bad_before {
+                    self.counters.timeouts += 1;
+                }
                 continue;
             };
             self.counters.replies += 1;
