@@ -61,6 +61,11 @@ fn transact(port: &mut std::fs::File, p: &Packet, timeout: Duration) -> Option<D
     }
 }
 
+/// Whether a PING to `id` goes unanswered (50 ms: far beyond any reply's wire time).
+fn silent(port: &mut std::fs::File, id: u8) -> bool {
+    transact(port, &Packet::ping(id).unwrap(), Duration::from_millis(50)).is_none()
+}
+
 /// Sets the port's line rate, as a serial library does (termios2, any rate).
 fn set_baud(port: &std::fs::File, baud: u32) {
     // SAFETY: termios2 is plain old data, filled by TCGETS2 before it is changed.
@@ -99,14 +104,7 @@ fn it_answers_on_the_pty_after_the_return_delay_and_wire_time() {
     // 6 bytes out and 6 back at 10 us each, and the factory return delay of 500 us
     assert!(took >= Duration::from_micros(500 + 120), "{took:?}");
     // nobody at ID 9: no reply
-    assert!(
-        transact(
-            &mut port,
-            &Packet::ping(9).unwrap(),
-            Duration::from_millis(50)
-        )
-        .is_none()
-    );
+    assert!(silent(&mut port, 9));
     // a goal written over the pty moves the virtual servo
     let ack = packet(transact(
         &mut port,
@@ -127,27 +125,13 @@ fn injected_faults_drop_and_corrupt_replies_and_unplugging_closes_the_line() {
     let bus = VirtualBus::start(config(&[1])).unwrap();
     let mut port = open(&bus);
     // a pty starts at 38,400 baud: no servo understands that
-    assert!(
-        transact(
-            &mut port,
-            &Packet::ping(1).unwrap(),
-            Duration::from_millis(50)
-        )
-        .is_none()
-    );
+    assert!(silent(&mut port, 1));
     set_baud(&port, 1_000_000);
     bus.set_faults(Faults {
         drop_reply: 1.0,
         ..Faults::default()
     });
-    assert!(
-        transact(
-            &mut port,
-            &Packet::ping(1).unwrap(),
-            Duration::from_millis(100)
-        )
-        .is_none()
-    );
+    assert!(silent(&mut port, 1));
     bus.set_faults(Faults {
         corrupt_reply: 1.0,
         ..Faults::default()
@@ -173,14 +157,7 @@ fn injected_faults_drop_and_corrupt_replies_and_unplugging_closes_the_line() {
     assert_eq!(reply.error(), ErrorBits::CHECKSUM);
     bus.unplug();
     // the line is gone: reads fail or end, nothing answers
-    assert!(
-        transact(
-            &mut port,
-            &Packet::ping(1).unwrap(),
-            Duration::from_millis(100)
-        )
-        .is_none()
-    );
+    assert!(silent(&mut port, 1));
 }
 
 #[test]
@@ -208,14 +185,7 @@ fn eeproms_persist_across_runs_and_the_line_rate_decides_who_hears() {
             &Packet::write(1, r::BAUD_RATE.address, &[3]).unwrap(),
             Duration::from_secs(2),
         ));
-        assert!(
-            transact(
-                &mut port,
-                &Packet::ping(1).unwrap(),
-                Duration::from_millis(50)
-            )
-            .is_none()
-        );
+        assert!(silent(&mut port, 1));
     }
     let bus = VirtualBus::start(cfg).unwrap();
     let mut port = open(&bus);
@@ -226,14 +196,7 @@ fn eeproms_persist_across_runs_and_the_line_rate_decides_who_hears() {
         &Packet::ping(7).unwrap(),
         Duration::from_secs(2),
     ));
-    assert!(
-        transact(
-            &mut port,
-            &Packet::ping(1).unwrap(),
-            Duration::from_millis(50)
-        )
-        .is_none()
-    );
+    assert!(silent(&mut port, 1));
     set_baud(&port, 500_000);
     let found = packet(transact(
         &mut port,

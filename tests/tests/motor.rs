@@ -100,6 +100,14 @@ fn knee_file(dir: &std::path::Path, steps: &[(u16, f64, f64)]) -> std::path::Pat
     file
 }
 
+/// Stops the supervisor (it must exit cleanly), then the virtual bus.
+fn stop(mut sup: Proc, mut bus: Proc) {
+    sup.signal(libc::SIGINT);
+    assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
+    bus.signal(libc::SIGINT);
+    bus.wait_exit(SOON);
+}
+
 fn running(status: &serde_json::Value, name: &str) -> bool {
     daemon_in(status, name).is_some_and(|d| d["state"] == "running")
 }
@@ -220,14 +228,14 @@ fn an_out_of_range_goal_is_clamped_and_an_unplugged_bus_is_survived() {
 #[test]
 fn a_written_motion_file_plays_its_pages_on_time() {
     let probe = System::new("motor-mtn", "");
-    let (mut bus, link) = sim(&probe);
+    let (bus, link) = sim(&probe);
     // the knee out to 600 in 0.5 s, held 0.5 s, back in 0.5 s
     let file = knee_file(&probe.dir, &[(600, 0.5, 0.5), (512, 0.0, 0.5)]);
     let sys = System::new(
         "motor-mtn-run",
         &config(&link, &format!(", \"--motions\", \"{}\"", file.display())),
     );
-    let (mut sup, mut choices, mut states, _ipc) = start(&sys);
+    let (sup, mut choices, mut states, _ipc) = start(&sys);
     let begun = Instant::now();
     choices.publish(0, |a| a.tick = 3).unwrap();
     let (mut reached, mut left, mut home) = (None, None, None);
@@ -266,16 +274,13 @@ fn a_written_motion_file_plays_its_pages_on_time() {
         "held {:?}",
         left - reached
     );
-    sup.signal(libc::SIGINT);
-    assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
-    bus.signal(libc::SIGINT);
-    bus.wait_exit(SOON);
+    stop(sup, bus);
 }
 
 #[test]
 fn the_watchdog_holds_then_goes_limp_without_fresh_commands() {
     let probe = System::new("motor-dog", "");
-    let (mut bus, link) = sim(&probe);
+    let (bus, link) = sim(&probe);
     // a slow knee bend: 3 s out; the watchdog holds after 400 ms and goes limp after 1.5 s
     let file = knee_file(&probe.dir, &[(700, 0.0, 3.0)]);
     let sys = System::new(
@@ -287,7 +292,7 @@ fn the_watchdog_holds_then_goes_limp_without_fresh_commands() {
             &format!(", \"--motions\", \"{}\"", file.display()),
         ),
     );
-    let (mut sup, mut choices, mut states, _ipc) = start(&sys);
+    let (sup, mut choices, mut states, _ipc) = start(&sys);
     choices.publish(0, |a| a.tick = 9).unwrap();
     let mut saw = [false; 3];
     let mut held_at = None;
@@ -317,16 +322,13 @@ fn the_watchdog_holds_then_goes_limp_without_fresh_commands() {
             .unwrap()
             .is_some_and(|s| s.payload().guard == 0)
     });
-    sup.signal(libc::SIGINT);
-    assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
-    bus.signal(libc::SIGINT);
-    bus.wait_exit(SOON);
+    stop(sup, bus);
 }
 
 #[test]
 fn corrupted_and_missing_replies_are_survived_and_counted() {
     let probe = System::new("motor-faults", "");
-    let (mut bus, link) = sim_with(
+    let (bus, link) = sim_with(
         &probe,
         &["--drop-replies", "0.2", "--corrupt-replies", "0.2"],
     );
@@ -371,10 +373,7 @@ fn corrupted_and_missing_replies_are_survived_and_counted() {
         0,
         "{status}"
     );
-    sup.signal(libc::SIGINT);
-    assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
-    bus.signal(libc::SIGINT);
-    bus.wait_exit(SOON);
+    stop(sup, bus);
 }
 
 #[test]

@@ -142,11 +142,7 @@ const BAUDS: [u32; 9] = [
 ];
 
 fn default_eeprom_path() -> PathBuf {
-    let state = std::env::var_os("XDG_STATE_HOME")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/state")))
-        .unwrap_or_else(|| PathBuf::from("."));
-    state.join("bica/virtual-servos.eeprom")
+    bica_runtime::paths::state_dir().join("virtual-servos.eeprom")
 }
 
 fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
@@ -243,8 +239,20 @@ fn describe(ids: &[u8]) -> String {
     }
 }
 
+/// A person's tool can wait: 20 ms for the host per reply, so a loaded machine neither turns a
+/// late reply into a retry that reaches a servo the first attempt already changed, nor a scan
+/// into one that misses a servo (each absent ID costs one wait: 6 s for all 254).
+const TOOL_ALLOWANCE_US: u32 = 20_000;
+
 fn open(port: &Path, baud: u32) -> anyhow::Result<Bus> {
-    let bus = Bus::open(BusConfig::new(port, baud))?;
+    open_with(port, baud, TOOL_ALLOWANCE_US)
+}
+
+fn open_with(port: &Path, baud: u32, host_allowance_us: u32) -> anyhow::Result<Bus> {
+    let bus = Bus::open(BusConfig {
+        host_allowance_us,
+        ..BusConfig::new(port, baud)
+    })?;
     for w in bus.warnings() {
         eprintln!("warning: {w}");
     }

@@ -45,11 +45,7 @@ struct Options {
 
 /// The default memory file: `$XDG_STATE_HOME/bica/limbic.mem`, else under `~/.local/state`.
 fn default_memory_path() -> PathBuf {
-    let state = std::env::var_os("XDG_STATE_HOME")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/state")))
-        .unwrap_or_else(|| PathBuf::from("/tmp"));
-    state.join("bica").join("limbic.mem")
+    bica_runtime::paths::state_dir().join("limbic.mem")
 }
 
 /// The model's parameters from `path` over the defaults, or the defaults.
