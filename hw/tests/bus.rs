@@ -31,7 +31,13 @@ fn connect(v: &VirtualBus) -> Bus {
 #[test]
 fn a_scan_finds_the_bioloids_18_servos_and_nothing_else() {
     let v = robot();
-    let mut bus = connect(&v);
+    // a missed reply here would be the virtual servo's thread descheduled on a loaded test
+    // machine (CI saw one past 20 ms), so the scan waits long: 3 absent IDs cost 0.75 s
+    let mut bus = Bus::open(BusConfig {
+        host_allowance_us: 250_000,
+        ..BusConfig::new(v.path(), 1_000_000)
+    })
+    .unwrap();
     assert!(bus.warnings().is_empty(), "a pty has no latency timer");
     let found = bus.scan(0..=20).unwrap();
     assert_eq!(found, (1..=18).collect::<Vec<u8>>());

@@ -29,7 +29,11 @@ fn the_tool_scans_reads_writes_and_renumbers_servos_on_the_virtual_bus() {
     let port = sim.wait_line("the port", SOON, |l| l.starts_with("/dev/"));
     let p = port.trim();
 
-    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "0-25"]);
+    // scans wait long for each reply: a loaded test machine can deschedule the virtual servos
+    let (ok, out) = dxl(
+        &sys,
+        &["scan", "-p", p, "--ids", "0-25", "--wait-ms", "250"],
+    );
     assert!(ok, "{out}");
     assert!(out.contains("1000000 baud: 1-18"), "{out}");
 
@@ -47,9 +51,22 @@ fn the_tool_scans_reads_writes_and_renumbers_servos_on_the_virtual_bus() {
     assert!(ok && out.contains("servo 7 is now 40"), "{out}");
     let (ok, out) = dxl(&sys, &["set-baud", "-p", p, "40", "500000"]);
     assert!(ok && out.contains("500000 baud"), "{out}");
-    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "0-45", "--all-bauds"]);
+    let (ok, out) = dxl(
+        &sys,
+        &[
+            "scan",
+            "-p",
+            p,
+            "--ids",
+            "39-41",
+            "--all-bauds",
+            "--wait-ms",
+            "200",
+        ],
+    );
     assert!(ok, "{out}");
     assert!(out.contains("500000 baud: 40"), "{out}");
+    assert!(!out.contains("1000000 baud:"), "{out}");
 
     // bad input gets a clear error, not a panic
     let (ok, out) = dxl(&sys, &["read", "-p", p, "1", "colour"]);

@@ -2,7 +2,7 @@
 //! `bica dxl`: a Dynamixel tool in the spirit of ROBOTIS's Wizard, against a real port or the
 //! virtual bus: scan, ping, read, write, set-id, set-baud, monitor.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -58,6 +58,11 @@ pub struct PortArgs {
     /// Baud rate.
     #[arg(long, short, default_value_t = 1_000_000)]
     baud: u32,
+    /// Milliseconds allowed for the host per reply, on top of the wire's time and the
+    /// adapter's latency timer. Raise it on a busy machine or behind a slow USB hub; each
+    /// absent ID in a scan costs one wait.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    wait_ms: u32,
 }
 
 /// What `bica dxl` does.
@@ -239,19 +244,14 @@ fn describe(ids: &[u8]) -> String {
     }
 }
 
-/// A person's tool can wait: 20 ms for the host per reply, so a loaded machine neither turns a
-/// late reply into a retry that reaches a servo the first attempt already changed, nor a scan
-/// into one that misses a servo (each absent ID costs one wait: 6 s for all 254).
-const TOOL_ALLOWANCE_US: u32 = 20_000;
-
-fn open(port: &Path, baud: u32) -> anyhow::Result<Bus> {
-    open_with(port, baud, TOOL_ALLOWANCE_US)
-}
-
-fn open_with(port: &Path, baud: u32, host_allowance_us: u32) -> anyhow::Result<Bus> {
+/// A person's tool can wait (`--wait-ms`, 20 ms by default, against the daemon's 2 ms), so a
+/// loaded machine neither turns a late reply into a retry that reaches a servo the first
+/// attempt already changed, nor a scan into one that misses a servo (each absent ID costs one
+/// wait: 5 s for all 254 at the default).
+fn open(port: &PortArgs, baud: u32) -> anyhow::Result<Bus> {
     let bus = Bus::open(BusConfig {
-        host_allowance_us,
-        ..BusConfig::new(port, baud)
+        host_allowance_us: port.wait_ms * 1000,
+        ..BusConfig::new(&port.port, baud)
     })?;
     for w in bus.warnings() {
         eprintln!("warning: {w}");
@@ -312,7 +312,7 @@ pub fn run_dxl(command: DxlCommand) -> anyhow::Result<()> {
             let mut total = 0;
             for baud in bauds {
                 eprint!("scanning {} IDs at {baud} baud ... ", ids.len());
-                let mut bus = open(&port.port, baud)?;
+                let mut bus = open(&port, baud)?;
                 let found = bus.scan(ids.iter().copied())?;
                 eprintln!("done");
                 total += found.len();
@@ -326,7 +326,7 @@ pub fn run_dxl(command: DxlCommand) -> anyhow::Result<()> {
             Ok(())
         }
         DxlCommand::Ping { port, id } => {
-            let mut bus = open(&port.port, port.baud)?;
+            let mut bus = open(&port, port.baud)?;
             match bus.ping(id)? {
                 Some(reply) => {
                     let (model, _) = bus.read_register(id, r::MODEL_NUMBER)?;
@@ -349,7 +349,7 @@ pub fn run_dxl(command: DxlCommand) -> anyhow::Result<()> {
             register: name,
         } => {
             let reg = register(&name)?;
-            let mut bus = open(&port.port, port.baud)?;
+            let mut bus = open(&port, port.baud)?;
             let (raw, reply) = bus.read_register(id, reg)?;
             println!("servo {id} {}: {}", reg.name, in_units(reg, raw));
             if !reply.alarms.is_empty() {
@@ -365,13 +365,13 @@ pub fn run_dxl(command: DxlCommand) -> anyhow::Result<()> {
         } => {
             let reg = register(&name)?;
             anyhow::ensure!(reg.writable, "{} is read-only", reg.name);
-            let mut bus = open(&port.port, port.baud)?;
+            let mut bus = open(&port, port.baud)?;
             bus.write_register(id, reg, value)?;
             println!("servo {id} {}: {}", reg.name, in_units(reg, value));
             Ok(())
         }
         DxlCommand::SetId { port, id, new_id } => {
-            let mut bus = open(&port.port, port.baud)?;
+            let mut bus = open(&port, port.baud)?;
             anyhow::ensure!(
                 bus.ping(new_id)?.is_none(),
                 "ID {new_id} is taken on this bus: two servos with one ID garble each other"
@@ -390,10 +390,10 @@ pub fn run_dxl(command: DxlCommand) -> anyhow::Result<()> {
                     "{new_baud} baud is not an AX-12A rate; rates are 2,000,000 / (n + 1), e.g. {BAUDS:?}"
                 );
             };
-            let mut bus = open(&port.port, port.baud)?;
+            let mut bus = open(&port, port.baud)?;
             bus.write_register(id, r::BAUD_RATE, u16::from(code))?;
             drop(bus);
-            let mut again = open(&port.port, new_baud)?;
+            let mut again = open(&port, new_baud)?;
             anyhow::ensure!(
                 again.ping(id)?.is_some(),
                 "servo {id} did not answer at {new_baud} baud"
@@ -410,7 +410,7 @@ pub fn run_dxl(command: DxlCommand) -> anyhow::Result<()> {
             let ids = parse_ids(&ids).map_err(|e| anyhow::anyhow!("--ids: {e}"))?;
             anyhow::ensure!(interval_ms > 0, "--interval-ms must be at least 1");
             let stop = stop_flag()?;
-            let mut bus = open(&port.port, port.baud)?;
+            let mut bus = open(&port, port.baud)?;
             let mut rounds = 0;
             while !stop.load(Ordering::Relaxed) && (count == 0 || rounds < count) {
                 let started = Instant::now();
