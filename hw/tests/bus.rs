@@ -19,10 +19,12 @@ fn robot() -> VirtualBus {
     .unwrap()
 }
 
-/// A bus on the virtual one, with room for a loaded test machine's scheduling (20 ms).
+/// A bus on the virtual one, with room for a loaded test machine's scheduling: CI once saw a
+/// virtual servo's reply come more than 20 ms late, which a test counting replies, timeouts or
+/// bad checksums would take for a fault.
 fn connect(v: &VirtualBus) -> Bus {
     Bus::open(BusConfig {
-        host_allowance_us: 20_000,
+        host_allowance_us: 250_000,
         ..BusConfig::new(v.path(), 1_000_000)
     })
     .unwrap()
@@ -31,13 +33,8 @@ fn connect(v: &VirtualBus) -> Bus {
 #[test]
 fn a_scan_finds_the_bioloids_18_servos_and_nothing_else() {
     let v = robot();
-    // a missed reply here would be the virtual servo's thread descheduled on a loaded test
-    // machine (CI saw one past 20 ms), so the scan waits long: 3 absent IDs cost 0.75 s
-    let mut bus = Bus::open(BusConfig {
-        host_allowance_us: 250_000,
-        ..BusConfig::new(v.path(), 1_000_000)
-    })
-    .unwrap();
+    // 3 absent IDs cost 0.75 s
+    let mut bus = connect(&v);
     assert!(bus.warnings().is_empty(), "a pty has no latency timer");
     let found = bus.scan(0..=20).unwrap();
     assert_eq!(found, (1..=18).collect::<Vec<u8>>());
