@@ -3,10 +3,12 @@
 
 use bica_tests::{Proc, SOON, System};
 
-/// Runs `bica dxl ARGS` to its end; returns (success, stdout and stderr).
+/// Runs `bica dxl ARGS` to its end; returns (success, stdout and stderr). Each reply may take
+/// 250 ms: a loaded test machine can deschedule the virtual servos (CI once saw more than 20).
 fn dxl(sys: &System, args: &[&str]) -> (bool, String) {
     let mut all = vec!["dxl"];
     all.extend_from_slice(args);
+    all.extend_from_slice(&["--wait-ms", "250"]);
     let mut p = Proc::spawn(sys.bica(&all));
     let ok = p.wait_exit(SOON).success();
     (ok, p.transcript())
@@ -29,11 +31,7 @@ fn the_tool_scans_reads_writes_and_renumbers_servos_on_the_virtual_bus() {
     let port = sim.wait_line("the port", SOON, |l| l.starts_with("/dev/"));
     let p = port.trim();
 
-    // scans wait long for each reply: a loaded test machine can deschedule the virtual servos
-    let (ok, out) = dxl(
-        &sys,
-        &["scan", "-p", p, "--ids", "0-25", "--wait-ms", "250"],
-    );
+    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "0-25"]);
     assert!(ok, "{out}");
     assert!(out.contains("1000000 baud: 1-18"), "{out}");
 
@@ -51,22 +49,16 @@ fn the_tool_scans_reads_writes_and_renumbers_servos_on_the_virtual_bus() {
     assert!(ok && out.contains("servo 7 is now 40"), "{out}");
     let (ok, out) = dxl(&sys, &["set-baud", "-p", p, "40", "500000"]);
     assert!(ok && out.contains("500000 baud"), "{out}");
-    let (ok, out) = dxl(
-        &sys,
-        &[
-            "scan",
-            "-p",
-            p,
-            "--ids",
-            "39-41",
-            "--all-bauds",
-            "--wait-ms",
-            "200",
-        ],
-    );
+    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "39-41", "--all-bauds"]);
     assert!(ok, "{out}");
     assert!(out.contains("500000 baud: 40"), "{out}");
     assert!(!out.contains("1000000 baud:"), "{out}");
+
+    // nobody there: an error, after the allowed wait for each of the 3 IDs
+    let asked = std::time::Instant::now();
+    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "100-102"]);
+    assert!(!ok && out.contains("no servo answered"), "{out}");
+    assert!(asked.elapsed() >= std::time::Duration::from_millis(3 * 250));
 
     // bad input gets a clear error, not a panic
     let (ok, out) = dxl(&sys, &["read", "-p", p, "1", "colour"]);

@@ -259,6 +259,17 @@ fn open(port: &PortArgs, baud: u32) -> anyhow::Result<Bus> {
     Ok(bus)
 }
 
+/// Whether `id` answers one of 3 PINGs: a free-ID check that one late reply could fool would
+/// give two servos one ID.
+fn answers(bus: &mut Bus, id: u8) -> anyhow::Result<bool> {
+    for _ in 0..3 {
+        if bus.ping(id)?.is_some() {
+            return Ok(true);
+        }
+    }
+    Ok(false)
+}
+
 fn register(name: &str) -> anyhow::Result<Register> {
     let found = match name.parse::<u8>() {
         Ok(a) => Register::at(a),
@@ -373,12 +384,12 @@ pub fn run_dxl(command: DxlCommand) -> anyhow::Result<()> {
         DxlCommand::SetId { port, id, new_id } => {
             let mut bus = open(&port, port.baud)?;
             anyhow::ensure!(
-                bus.ping(new_id)?.is_none(),
+                !answers(&mut bus, new_id)?,
                 "ID {new_id} is taken on this bus: two servos with one ID garble each other"
             );
             bus.write_register(id, r::ID, u16::from(new_id))?;
             anyhow::ensure!(
-                bus.ping(new_id)?.is_some(),
+                answers(&mut bus, new_id)?,
                 "servo {id} did not answer as {new_id}"
             );
             println!("servo {id} is now {new_id}");
@@ -395,7 +406,7 @@ pub fn run_dxl(command: DxlCommand) -> anyhow::Result<()> {
             drop(bus);
             let mut again = open(&port, new_baud)?;
             anyhow::ensure!(
-                again.ping(id)?.is_some(),
+                answers(&mut again, id)?,
                 "servo {id} did not answer at {new_baud} baud"
             );
             println!("servo {id} now talks at {new_baud} baud");
