@@ -19,12 +19,12 @@ fn robot() -> VirtualBus {
     .unwrap()
 }
 
-/// A bus on the virtual one, with room for a loaded test machine's scheduling: CI once saw a
-/// virtual servo's reply come more than 20 ms late, which a test counting replies, timeouts or
-/// bad checksums would take for a fault.
+/// A bus on the virtual one that allows a second per reply: a loaded test machine can stall the
+/// virtual servos' replies (CI saw one stall past 20 ms and one past 250), which a test counting
+/// replies, timeouts or bad checksums would take for a fault.
 fn connect(v: &VirtualBus) -> Bus {
     Bus::open(BusConfig {
-        host_allowance_us: 250_000,
+        host_allowance_us: 1_000_000,
         ..BusConfig::new(v.path(), 1_000_000)
     })
     .unwrap()
@@ -33,13 +33,13 @@ fn connect(v: &VirtualBus) -> Bus {
 #[test]
 fn a_scan_finds_the_bioloids_18_servos_and_nothing_else() {
     let v = robot();
-    // 3 absent IDs cost 0.75 s
+    // the absent IDs either side cost a second each
     let mut bus = connect(&v);
     assert!(bus.warnings().is_empty(), "a pty has no latency timer");
-    let found = bus.scan(0..=20).unwrap();
+    let found = bus.scan(0..=19).unwrap();
     assert_eq!(found, (1..=18).collect::<Vec<u8>>());
     let c = bus.counters();
-    assert_eq!((c.replies, c.timeouts), (18, 3), "{c:?}");
+    assert_eq!((c.replies, c.timeouts), (18, 2), "{c:?}");
 }
 
 #[test]

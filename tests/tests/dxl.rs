@@ -4,11 +4,12 @@
 use bica_tests::{Proc, SOON, System};
 
 /// Runs `bica dxl ARGS` to its end; returns (success, stdout and stderr). Each reply may take
-/// 250 ms: a loaded test machine can deschedule the virtual servos (CI once saw more than 20).
+/// a second: a loaded test machine can stall the virtual servos' replies (CI saw one stall past
+/// 20 ms and one past 250), so the scans below ask few absent IDs.
 fn dxl(sys: &System, args: &[&str]) -> (bool, String) {
     let mut all = vec!["dxl"];
     all.extend_from_slice(args);
-    all.extend_from_slice(&["--wait-ms", "250"]);
+    all.extend_from_slice(&["--wait-ms", "1000"]);
     let mut p = Proc::spawn(sys.bica(&all));
     let ok = p.wait_exit(SOON).success();
     (ok, p.transcript())
@@ -31,7 +32,7 @@ fn the_tool_scans_reads_writes_and_renumbers_servos_on_the_virtual_bus() {
     let port = sim.wait_line("the port", SOON, |l| l.starts_with("/dev/"));
     let p = port.trim();
 
-    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "0-25"]);
+    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "0-19"]);
     assert!(ok, "{out}");
     assert!(out.contains("1000000 baud: 1-18"), "{out}");
 
@@ -49,16 +50,16 @@ fn the_tool_scans_reads_writes_and_renumbers_servos_on_the_virtual_bus() {
     assert!(ok && out.contains("servo 7 is now 40"), "{out}");
     let (ok, out) = dxl(&sys, &["set-baud", "-p", p, "40", "500000"]);
     assert!(ok && out.contains("500000 baud"), "{out}");
-    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "39-41", "--all-bauds"]);
+    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "40", "--all-bauds"]);
     assert!(ok, "{out}");
     assert!(out.contains("500000 baud: 40"), "{out}");
     assert!(!out.contains("1000000 baud:"), "{out}");
 
-    // nobody there: an error, after the allowed wait for each of the 3 IDs
+    // nobody there: an error, after the allowed wait for each of the 2 IDs
     let asked = std::time::Instant::now();
-    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "100-102"]);
+    let (ok, out) = dxl(&sys, &["scan", "-p", p, "--ids", "100-101"]);
     assert!(!ok && out.contains("no servo answered"), "{out}");
-    assert!(asked.elapsed() >= std::time::Duration::from_millis(3 * 250));
+    assert!(asked.elapsed() >= std::time::Duration::from_millis(2 * 1000));
 
     // bad input gets a clear error, not a panic
     let (ok, out) = dxl(&sys, &["read", "-p", p, "1", "colour"]);
