@@ -1,7 +1,19 @@
 //! The tick-latency harness end to end: two processes, both loops, both transports.
 //! Only structure is asserted; the figures belong to the benchmark report.
 
-use bica_tests::{SOON, System};
+use std::time::Duration;
+
+use bica_tests::{Proc, SOON, System};
+
+/// Runs a bench command to a successful end within `limit`; returns its JSON report.
+fn report_of(cmd: std::process::Command, limit: Duration) -> serde_json::Value {
+    let mut p = Proc::spawn(cmd);
+    assert!(p.wait_exit(limit).success(), "{}", p.transcript());
+    p.json_lines()
+        .into_iter()
+        .next()
+        .expect("a JSON report on stdout")
+}
 
 #[test]
 fn the_latency_harness_measures_both_loops_and_both_frame_sizes() {
@@ -9,13 +21,7 @@ fn the_latency_harness_measures_both_loops_and_both_frame_sizes() {
     let out = sys.dir.join("bench");
     let mut cmd = sys.bica(&["bench", "ticks", "--seconds", "2", "--json", "--out"]);
     cmd.arg(&out);
-    let mut p = bica_tests::Proc::spawn(cmd);
-    assert!(p.wait_exit(SOON * 2).success(), "{}", p.transcript());
-    let report = p
-        .json_lines()
-        .into_iter()
-        .next()
-        .expect("a JSON report on stdout");
+    let report = report_of(cmd, SOON * 2);
 
     for side in ["runtime", "baseline"] {
         let count = report[side]["wake"]["count"].as_u64().unwrap();
@@ -75,13 +81,7 @@ fn the_limbic_harness_measures_the_tick_on_either_model() {
             cmd.arg(&mass);
         }
         cmd.arg("--json").arg("--out").arg(&out);
-        let mut p = bica_tests::Proc::spawn(cmd);
-        assert!(p.wait_exit(SOON * 2).success(), "{}", p.transcript());
-        let report = p
-            .json_lines()
-            .into_iter()
-            .next()
-            .expect("a JSON report on stdout");
+        let report = report_of(cmd, SOON * 2);
         assert_eq!(report["model"], model, "{report}");
         let ticks = report["exec"]["count"].as_u64().unwrap();
         assert!(ticks > 1000, "{model}: only {ticks} ticks");
@@ -108,10 +108,10 @@ fn is_root() -> bool {
 #[test]
 fn the_servo_bench_measures_sync_writes_and_state_reads_against_the_wire() {
     let sys = System::new("bench-servos", "");
-    let mut p =
-        bica_tests::Proc::spawn(sys.bica(&["bench", "servos", "--seconds", "0.5", "--json"]));
-    assert!(p.wait_exit(SOON).success(), "{}", p.transcript());
-    let report = p.json_lines().into_iter().next().expect("a JSON report");
+    let report = report_of(
+        sys.bica(&["bench", "servos", "--seconds", "0.5", "--json"]),
+        SOON,
+    );
     assert_eq!(report["servos"], 18);
     // FF FF FE LEN 83 addr 4, 18 x (ID + 4 bytes), checksum
     assert_eq!(report["sync_write_bytes"], 98);

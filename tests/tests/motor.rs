@@ -48,8 +48,8 @@ fn sim(sys: &System) -> (Proc, String) {
     sim_with(sys, &[])
 }
 
-/// Subscribes, starts the supervisor, waits for the motor daemon and all 18 servos answering.
-fn start(
+/// Subscribes and starts the supervisor; returns once the motor daemon runs.
+fn connect(
     sys: &System,
 ) -> (
     Proc,
@@ -61,13 +61,26 @@ fn start(
     let choices = ipc
         .publisher::<ActionSelection>(sys.config.stream("action_selection").unwrap())
         .unwrap();
-    let mut states = ipc
+    let states = ipc
         .subscriber::<ServoStates>(sys.config.stream("servo_states").unwrap())
         .unwrap();
     let mut sup = sys.supervisor();
     sup.wait_json("the motor daemon running", SOON, |v| {
         v["event"] == "status" && running(v, "motor")
     });
+    (sup, choices, states, ipc)
+}
+
+/// [`connect`], then waits for all 18 servos answering.
+fn start(
+    sys: &System,
+) -> (
+    Proc,
+    bica_runtime::FramePublisher<ActionSelection>,
+    bica_runtime::FrameSubscriber<ServoStates>,
+    bica_runtime::Ipc,
+) {
+    let (sup, choices, mut states, ipc) = connect(sys);
     wait_until("all 18 servos answering", SOON, || {
         states
             .latest()
@@ -333,14 +346,7 @@ fn corrupted_and_missing_replies_are_survived_and_counted() {
         &["--drop-replies", "0.2", "--corrupt-replies", "0.2"],
     );
     let sys = System::new("motor-faults-run", &config(&link, ""));
-    let ipc = sys.ipc("test");
-    let mut choices = ipc
-        .publisher::<ActionSelection>(sys.config.stream("action_selection").unwrap())
-        .unwrap();
-    let mut states = ipc
-        .subscriber::<ServoStates>(sys.config.stream("servo_states").unwrap())
-        .unwrap();
-    let mut sup = sys.supervisor();
+    let (mut sup, mut choices, mut states, _ipc) = connect(&sys);
     // each servo answers now and then, and the errors are counted
     let mut answered = [false; 18];
     let mut errors = 0;
