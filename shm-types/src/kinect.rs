@@ -59,6 +59,32 @@ pub enum JointId {
     FootRight,
 }
 
+impl JointId {
+    /// Every joint, in SDK order (index = id).
+    pub const ALL: [JointId; JOINT_COUNT] = [
+        JointId::HipCenter,
+        JointId::Spine,
+        JointId::ShoulderCenter,
+        JointId::Head,
+        JointId::ShoulderLeft,
+        JointId::ElbowLeft,
+        JointId::WristLeft,
+        JointId::HandLeft,
+        JointId::ShoulderRight,
+        JointId::ElbowRight,
+        JointId::WristRight,
+        JointId::HandRight,
+        JointId::HipLeft,
+        JointId::KneeLeft,
+        JointId::AnkleLeft,
+        JointId::FootLeft,
+        JointId::HipRight,
+        JointId::KneeRight,
+        JointId::AnkleRight,
+        JointId::FootRight,
+    ];
+}
+
 /// How well a joint or skeleton is tracked (the SDK's tracking states).
 pub mod tracking {
     /// Not tracked: the position is meaningless.
@@ -171,5 +197,32 @@ impl KinectFrame {
             .get(channel)
             .map(|row| &row[..n])
             .unwrap_or(&[])
+    }
+}
+
+/// What the Kinect is told to do: the tilt motor's angle (the robot's only gaze movement).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("bica.KinectCommand")]
+pub struct KinectCommand {
+    /// The common header.
+    pub header: FrameHeader,
+    /// The tilt angle to go to, degrees; the device clamps it to -27..27.
+    pub tilt_deg: f32,
+    /// Reserved, zero.
+    pub reserved: u32,
+}
+crate::impl_frame!(KinectCommand, "bica.KinectCommand", 1);
+crate::assert_frame_size!(KinectCommand, 40);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_joint_is_listed_at_its_own_index() {
+        for (i, j) in JointId::ALL.iter().enumerate() {
+            assert_eq!(*j as usize, i);
+        }
     }
 }

@@ -13,6 +13,8 @@ pub mod limbic;
 pub mod percept;
 pub mod services;
 pub mod servo;
+pub mod task;
+pub mod world;
 
 pub use fixed_str::FixedStr;
 pub use header::{Frame, FrameHeader, HeaderError};
@@ -21,6 +23,8 @@ pub use kinect::KinectFrame;
 pub use limbic::{ActionSelection, LINE_SNAPSHOT, LimbicState, PLANE_SNAPSHOT};
 pub use percept::PerceptFrame;
 pub use servo::{ServoCommands, ServoStates};
+pub use task::TaskRequest;
+pub use world::{WorldStatus, WorldTruth};
 
 /// Asserts at compile time that a frame has exactly the documented size, so that a field change
 /// that silently grows or shrinks a frame breaks the build instead of the wire format.

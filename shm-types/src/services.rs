@@ -7,6 +7,8 @@
 
 /// 30 Hz RGB-D + skeleton + audio frames from the Kinect (or the simulated world).
 pub const KINECT: &str = "bica/kinect/frame";
+/// Commands to the Kinect (its tilt motor).
+pub const KINECT_COMMAND: &str = "bica/kinect/command";
 /// Percepts from the perception daemon (thalamus, sensory cortex, attention).
 pub const PERCEPT: &str = "bica/perception/percept";
 /// The limbic state (amygdala, hippocampus, basal ganglia) from the 1 ms loop.
@@ -17,6 +19,12 @@ pub const ACTION_SELECTION: &str = "bica/limbic/action";
 pub const SERVO_COMMANDS: &str = "bica/motor/servo-commands";
 /// Positions, speeds, loads and errors read back from the 18 servos.
 pub const SERVO_STATES: &str = "bica/motor/servo-states";
+/// Requests to a person from the scenario manager (or the teacher): what to do next.
+pub const TASK_REQUEST: &str = "bica/scenario/task";
+/// The simulated world's truth behind each Kinect frame: for tests and scoring only.
+pub const WORLD_TRUTH: &str = "bica/world/truth";
+/// The simulated world's status: its servo port, the robot's falls.
+pub const WORLD_STATUS: &str = "bica/world/status";
 /// Health frames of every daemon (one publisher per daemon).
 pub const HEALTH: &str = "bica/health";
 /// The latency harness's small (64 B) transport probe.
@@ -28,11 +36,15 @@ pub const BENCH_LARGE: &str = "bica/bench/large";
 /// service name. The configuration takes its `service` defaults from here.
 pub const STREAMS: &[(&str, &str)] = &[
     ("kinect", KINECT),
+    ("kinect_command", KINECT_COMMAND),
     ("percept", PERCEPT),
     ("limbic_state", LIMBIC_STATE),
     ("action_selection", ACTION_SELECTION),
     ("servo_commands", SERVO_COMMANDS),
     ("servo_states", SERVO_STATES),
+    ("task_request", TASK_REQUEST),
+    ("world_truth", WORLD_TRUTH),
+    ("world_status", WORLD_STATUS),
     ("health", HEALTH),
     ("bench_small", BENCH_SMALL),
     ("bench_large", BENCH_LARGE),
