@@ -10,6 +10,12 @@
 //! rate (a pty starts at 38,400 baud) reaches no servo at 1 Mbps, as on a real bus. EEPROMs persist in a file when one is given.
 //! Faults (dropped, corrupted or delayed replies, an unplugged adapter) can be injected while it
 //! runs.
+//!
+//! A *driven* bus ([`VirtualBusConfig::driven`]) leaves moving the servos to a simulation, which
+//! takes a [`DriveHandle`] ([`VirtualBus::drive`]): the bus thread applies the latest joint
+//! senses before it answers any packet (and every poll in between, so alarms act when nobody
+//! reads), and publishes the servos' commands after each packet that changed them. The two meet
+//! only in lock-free queues of fixed-size snapshots.
 
 use std::io::Write;
 use std::os::fd::{AsFd, BorrowedFd, OwnedFd};
@@ -19,6 +25,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use super::ax12::{self, registers as r};
+use super::drive::{Commands, DriveHandle, DriveLink, MAX_DRIVEN_SERVOS, MotorCommand};
 use super::protocol::{Decoded, Decoder, wire_us};
 use super::virtual_servo::VirtualChain;
 use bica_os::tty::{self, Readiness};
@@ -142,6 +149,9 @@ pub struct VirtualBusConfig {
     pub positions: Option<Vec<u16>>,
     /// How many packets and writes to record (0: none), for tests and benchmarks.
     pub record: usize,
+    /// Driven by a simulation through [`VirtualBus::drive`] (at most
+    /// [`MAX_DRIVEN_SERVOS`] servos); `false`: the servos move themselves.
+    pub driven: bool,
 }
 
 impl VirtualBusConfig {
@@ -154,6 +164,7 @@ impl VirtualBusConfig {
             seed: 1,
             positions: None,
             record: 0,
+            driven: false,
         }
     }
 }
@@ -165,6 +176,8 @@ struct Shared {
     recording: Mutex<Recording>,
     record: usize,
     stop: AtomicBool,
+    /// The exchange with the simulation, when driven.
+    drive: Option<Arc<DriveLink>>,
 }
 
 /// A running virtual bus. Dropping it stops the thread and closes the pty (the adapter is
@@ -188,6 +201,12 @@ impl VirtualBus {
     pub fn start(config: VirtualBusConfig) -> Result<Self, VirtualBusError> {
         if config.ids.is_empty() {
             return Err(VirtualBusError::Config("no servo IDs".into()));
+        }
+        if config.driven && config.ids.len() > MAX_DRIVEN_SERVOS {
+            return Err(VirtualBusError::Config(format!(
+                "{} servos on a driven bus (at most {MAX_DRIVEN_SERVOS})",
+                config.ids.len()
+            )));
         }
         let mut seen = [false; 256];
         for &id in &config.ids {
@@ -220,6 +239,7 @@ impl VirtualBus {
             )));
         }
         let mut chain = VirtualChain::new(&config.ids);
+        chain.set_driven(config.driven);
         for (s, &p) in chain.servos_mut().iter_mut().zip(&positions) {
             s.place(p);
         }
@@ -239,6 +259,9 @@ impl VirtualBus {
             recording: Mutex::new(Recording::default()),
             record: config.record,
             stop: AtomicBool::new(false),
+            drive: config
+                .driven
+                .then(|| Arc::new(DriveLink::new(config.ids.len()))),
         });
         let thread = {
             let shared = shared.clone();
@@ -264,6 +287,20 @@ impl VirtualBus {
     /// The chain, to look at or change (hold it briefly: the bus waits for it).
     pub fn chain(&self) -> MutexGuard<'_, VirtualChain> {
         lock(&self.shared.chain)
+    }
+
+    /// The simulation's end of a driven bus: `None` when the bus is not driven, or while
+    /// another handle is alive (one simulation drives a bus).
+    pub fn drive(&self) -> Option<DriveHandle> {
+        let link = self.shared.drive.as_ref()?;
+        if link.taken.swap(true, Ordering::AcqRel) {
+            return None;
+        }
+        let mut now = Commands {
+            commands: [MotorCommand::default(); MAX_DRIVEN_SERVOS],
+        };
+        lock(&self.shared.chain).commands(&mut now.commands[..link.servos]);
+        Some(DriveHandle::new(link.clone(), now))
     }
 
     /// Sets the faults to inject from now on.
@@ -330,10 +367,17 @@ fn serve(master: OwnedFd, shared: &Shared, baud: u32, eeprom_file: Option<&Path>
     let mut line_free = Instant::now();
     // when the last byte came, and the line's rate then
     let (mut last_byte, mut line_baud) = (Instant::now(), baud);
+    let mut exchange = shared.drive.as_deref().map(Exchange::new);
     while !shared.stop.load(Ordering::Relaxed) {
         let ready = poll_readable(file.as_fd(), 2);
         let now = Instant::now();
-        lock(&shared.chain).advance(now.duration_since(last).as_secs_f64());
+        {
+            let mut chain = lock(&shared.chain);
+            chain.advance(now.duration_since(last).as_secs_f64());
+            if let Some(x) = exchange.as_mut() {
+                x.run(&mut chain);
+            }
+        }
         last = now;
         if !ready {
             // a packet cut off by line silence will never be completed: drop it, or it would
@@ -376,10 +420,18 @@ fn serve(master: OwnedFd, shared: &Shared, baud: u32, eeprom_file: Option<&Path>
                     let mut chain = lock(&shared.chain);
                     // only servos at the line's rate hear it; at no AX-12A rate, none do
                     chain.set_line(Some(code.unwrap_or(u8::MAX)));
+                    // the joints' latest state before the servos answer
+                    if let Some(x) = exchange.as_mut() {
+                        x.apply_senses(&mut chain);
+                    }
                     if let (true, Decoded::Packet(p)) = (shared.record > 0, &item) {
                         record(shared, &chain, p, arrived);
                     }
                     let h = chain.handle(&item);
+                    // and what the servos now command, to the simulation
+                    if let Some(x) = exchange.as_mut() {
+                        x.publish_commands(&chain);
+                    }
                     let mut counters = lock(&shared.counters);
                     match item {
                         Decoded::Packet(_) => counters.packets += 1,
@@ -429,6 +481,59 @@ fn serve(master: OwnedFd, shared: &Shared, baud: u32, eeprom_file: Option<&Path>
                     lock(&shared.counters).replies += 1;
                 }
             }
+        }
+    }
+}
+
+/// The bus thread's side of the exchange with the simulation.
+struct Exchange<'a> {
+    link: &'a DriveLink,
+    /// The simulated time of the last senses applied.
+    applied_s: f64,
+    /// The commands last published (`None`: none yet).
+    published: Option<Commands>,
+    scratch: Commands,
+}
+
+impl<'a> Exchange<'a> {
+    fn new(link: &'a DriveLink) -> Self {
+        let none = Commands {
+            commands: [MotorCommand::default(); MAX_DRIVEN_SERVOS],
+        };
+        Self {
+            link,
+            applied_s: 0.0,
+            published: None,
+            scratch: none,
+        }
+    }
+
+    /// Applies the latest senses, then publishes the commands if they changed.
+    fn run(&mut self, chain: &mut VirtualChain) {
+        self.apply_senses(chain);
+        self.publish_commands(chain);
+    }
+
+    /// The latest senses to the servos, over the simulated time since the last applied.
+    fn apply_senses(&mut self, chain: &mut VirtualChain) {
+        let mut latest = None;
+        while let Some(s) = self.link.senses.pop() {
+            latest = Some(s);
+        }
+        if let Some(s) = latest {
+            let dt = (s.time_s - self.applied_s).max(0.0);
+            self.applied_s = s.time_s;
+            chain.sense(&s.senses[..self.link.servos], dt);
+        }
+    }
+
+    /// The servos' commands to the simulation, when they differ from those last published
+    /// (a write, a RESET, or an alarm's shutdown changed them).
+    fn publish_commands(&mut self, chain: &VirtualChain) {
+        chain.commands(&mut self.scratch.commands[..self.link.servos]);
+        if self.published != Some(self.scratch) {
+            let _ = self.link.commands.force_push(self.scratch);
+            self.published = Some(self.scratch);
         }
     }
 }
@@ -595,4 +700,132 @@ fn save_eeproms(path: &Path, chain: &VirtualChain) -> Result<(), VirtualBusError
             why: e.to_string(),
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamixel::bus::{Bus, BusConfig};
+    use crate::dynamixel::drive::JointSense;
+
+    /// Waits up to 10 s (a loaded 2-core box) for `cond`.
+    fn eventually(what: &str, mut cond: impl FnMut() -> bool) {
+        let until = Instant::now() + Duration::from_secs(10);
+        while !cond() {
+            assert!(Instant::now() < until, "timed out waiting for {what}");
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    fn driven(ids: Vec<u8>) -> VirtualBus {
+        VirtualBus::start(VirtualBusConfig {
+            driven: true,
+            positions: Some(vec![300; ids.len()]),
+            ..VirtualBusConfig::new(ids, 1_000_000)
+        })
+        .unwrap()
+    }
+
+    fn connect(v: &VirtualBus) -> Bus {
+        Bus::open(BusConfig {
+            host_allowance_us: 1_000_000,
+            ..BusConfig::new(v.path(), 1_000_000)
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn a_goal_written_on_the_wire_reaches_the_handle_and_a_sensed_position_comes_back_on_it() {
+        let v = driven(vec![1, 2, 3]);
+        let mut d = v.drive().expect("a driven bus has a handle");
+        assert!(v.drive().is_none(), "one handle at a time");
+        assert_eq!(d.servos(), 3);
+        let mut out = [MotorCommand::default(); 3];
+        // the first call gives the power-on commands: torque off, goals where they stand
+        assert!(d.commands(&mut out));
+        assert!(out.iter().all(|c| !c.torque_on && c.goal == 300.0));
+        assert!(!d.commands(&mut out), "nothing new");
+        // a goal to servo 2 over the wire: its command has it, torque on; the others unchanged
+        let mut bus = connect(&v);
+        bus.write(2, r::GOAL_POSITION.address, &700u16.to_le_bytes())
+            .unwrap();
+        eventually("the new commands", || d.commands(&mut out));
+        assert!(out[1].torque_on && out[1].goal == 700.0, "{:?}", out[1]);
+        assert!(!out[0].torque_on && !out[2].torque_on);
+        // the driven bus does not move servo 2 by itself
+        std::thread::sleep(Duration::from_millis(50));
+        let (pos, _) = bus.read_register(2, r::PRESENT_POSITION).unwrap();
+        assert_eq!(pos, 300);
+        // the joint moved it: the next read on the wire says where, with its speed and load
+        let senses = [
+            JointSense {
+                position_units: 300.0,
+                ..JointSense::default()
+            },
+            JointSense {
+                position_units: 456.4,
+                velocity_units_s: 227.1,
+                effort_nm: -0.75,
+            },
+            JointSense {
+                position_units: 300.0,
+                ..JointSense::default()
+            },
+        ];
+        d.sense(&senses, 0.005);
+        let reply = bus.read(2, r::PRESENT_POSITION.address, 8).unwrap();
+        let p = reply.params();
+        let word = |k: usize| u16::from_le_bytes([p[k], p[k + 1]]);
+        assert_eq!(word(0), 456);
+        assert!((i32::from(word(2)) - 100).abs() <= 1, "speed {}", word(2));
+        assert_eq!(word(4) & 0x400, 0x400, "a clockwise load");
+        assert!((i32::from(word(4) & 0x3FF) - 512).abs() <= 1);
+        // the chain's current (0.75 N*m is 0.75 A, plus 3 x 50 mA) sags everyone's supply
+        assert_eq!(p[6], 118);
+        // torque off on the wire: the handle sees it
+        bus.write(2, r::TORQUE_ENABLE.address, &[0]).unwrap();
+        eventually("torque off", || d.commands(&mut out) && !out[1].torque_on);
+        // a handle dropped frees the bus for another, which starts from the commands now
+        drop(d);
+        let mut e = v.drive().expect("a handle again");
+        assert!(e.commands(&mut out));
+        assert!(!out[1].torque_on && out[1].goal == 700.0);
+    }
+
+    #[test]
+    fn a_bus_that_is_not_driven_has_no_handle_and_a_driven_one_is_bounded() {
+        let v = VirtualBus::start(VirtualBusConfig::new(vec![1], 1_000_000)).unwrap();
+        assert!(v.drive().is_none());
+        let many = VirtualBus::start(VirtualBusConfig {
+            driven: true,
+            ..VirtualBusConfig::new((1..=40).collect(), 1_000_000)
+        });
+        assert!(
+            matches!(&many, Err(VirtualBusError::Config(m)) if m.contains("at most 32")),
+            "{many:?}"
+        );
+    }
+
+    #[test]
+    fn the_alarm_of_a_hot_stalled_servo_acts_without_any_read() {
+        let v = driven(vec![7]);
+        let mut d = v.drive().unwrap();
+        let mut out = [MotorCommand::default(); 1];
+        let mut bus = connect(&v);
+        bus.write(7, r::GOAL_POSITION.address, &600u16.to_le_bytes())
+            .unwrap();
+        eventually("torque on", || d.commands(&mut out) && out[0].torque_on);
+        // ten minutes of simulated stall in one sense: past the 70 C limit
+        let stall = [JointSense {
+            position_units: 300.0,
+            velocity_units_s: 0.0,
+            effort_nm: 1.5,
+        }];
+        d.sense(&stall, 600.0);
+        eventually("the shutdown", || d.commands(&mut out) && !out[0].torque_on);
+        assert_eq!(out[0].torque_fraction, 0.0);
+        let (t, reply) = bus.read_register(7, r::PRESENT_TEMPERATURE).unwrap();
+        assert!(t > 70, "{t}");
+        assert!(reply.alarms.0 & 0x04 != 0, "overheating reported");
+    }
 }

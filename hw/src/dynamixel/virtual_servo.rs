@@ -5,17 +5,68 @@
 //!
 //! Modelled: the full control table per servo, status return level, REG_WRITE and ACTION, RESET,
 //! SYNC_WRITE, broadcast, the EEPROM lock, the error bits (angle limit on a goal beyond the angle
-//! limits, range, instruction, checksum), and motion toward the goal at the moving speed (the
-//! datasheet's 59 rpm no-load top speed at 12 V when the speed is 0 or above it), stopped by a
-//! zero torque limit. Overheating and overload are injected ([`VirtualServo::inject`]) and act
+//! limits, range, instruction, checksum, overheating beyond the temperature limit, input voltage
+//! outside the voltage limits), and motion toward the goal at the moving speed (the datasheet's
+//! 59 rpm no-load top speed at 12 V when the speed is 0 or above it), stopped by a zero torque
+//! limit. Overheating and overload can also be injected ([`VirtualServo::inject`]); alarms act
 //! through the shutdown register as on the servo: the torque goes off.
+//!
+//! A servo can instead be *driven* by a simulated joint ([`super::drive`]): it tells the joint
+//! what its control table commands ([`VirtualServo::command`]) and reports what the joint did
+//! ([`VirtualServo::sense`]): position, speed, load, and from them its temperature and the
+//! supply voltage, with these models (their figures are assumptions unless a source is named):
+//!
+//! - **Current**: [`IDLE_CURRENT_A`] for the electronics plus a motor current proportional to
+//!   the torque, [`STALL_CURRENT_A`] at [`STALL_TORQUE_NM`] (ROBOTIS e-manual, AX-12A: stall
+//!   torque 1.5 N*m at 12 V, 1.5 A).
+//! - **Voltage**: one supply for the chain, [`SUPPLY_V`] behind [`SUPPLY_RESISTANCE_OHM`] (the
+//!   adapter, the daisy chain's thin wires and connectors): every servo reads 12 V minus that
+//!   resistance times the chain's total current.
+//! - **Temperature**: first order, toward a steady temperature that rises over [`AMBIENT_C`] with
+//!   the square of the motor current (copper losses), reaching [`STALL_STEADY_C`] at stall, with
+//!   the time constant [`THERMAL_TAU_S`]. A servo held at stall from ambient passes the factory
+//!   70 C limit after about 3 minutes (the register reads 71 C from 70.5 C on:
+//!   `tau * ln(65 / 29.5)` = 190 s), when the overheating alarm shuts its torque off; at half the
+//!   stall torque it settles at 51 C; at rest it cools back to ambient.
 
 use super::ax12::{self, Memory, Register, TABLE_SIZE, registers as r};
+use super::drive::{JointSense, MotorCommand};
 use super::protocol::{BROADCAST, Decoded, ErrorBits, Instruction, MAX_ID, Packet, Received};
 
 /// The AX-12A's top speed without load at 12 V (datasheet: 59 rpm), in position units per
 /// second (1023 units per 300 degrees).
 pub const TOP_SPEED_UNITS_S: f64 = 59.0 * 360.0 / 60.0 * 1023.0 / 300.0;
+
+/// The AX-12A's stall torque at 12 V (ROBOTIS e-manual), N*m.
+pub const STALL_TORQUE_NM: f64 = 1.5;
+
+/// The current at stall (ROBOTIS e-manual: 1.5 A at 12 V); the motor current is taken as
+/// proportional to the torque, this at [`STALL_TORQUE_NM`].
+pub const STALL_CURRENT_A: f64 = 1.5;
+
+/// A servo's own current beside its motor's (its electronics), A (assumed: the standby current
+/// ROBOTIS gives for the AX series, 50 mA).
+pub const IDLE_CURRENT_A: f64 = 0.05;
+
+/// The chain's supply when nothing draws current, V.
+pub const SUPPLY_V: f64 = 12.0;
+
+/// The resistance between the supply and the servos, ohm (assumed: a 12 V adapter, the daisy
+/// chain's thin wires and its connectors): 18 servos holding a standing robot at a fifth of their
+/// stall torque each (6.3 A with the electronics) read 10.4 V.
+pub const SUPPLY_RESISTANCE_OHM: f64 = 0.25;
+
+/// The temperature a servo at rest settles at, degrees C (assumed: a servo's own reading in a
+/// warm room, what the virtual servos have always reported at rest).
+pub const AMBIENT_C: f64 = 35.0;
+
+/// The temperature a servo held at stall (the full 1.5 N*m) would settle at, degrees C (assumed:
+/// well above the 70 C limit, so a sustained stall trips the alarm as on the real servo).
+pub const STALL_STEADY_C: f64 = 100.0;
+
+/// The thermal time constant, s (assumed: a few minutes, as a small geared motor in a plastic
+/// case heats and cools).
+pub const THERMAL_TAU_S: f64 = 240.0;
 
 /// The Bioloid Type A standing (IDs 1-18): ROBOTIS's standard stance, the last step of the
 /// official motion file's "Stand up" and its "Walk Ready" page.
@@ -87,6 +138,10 @@ pub struct VirtualServo {
     /// A registered write: its first address, bytes and length.
     pending: Option<(u8, [u8; TABLE_SIZE], usize)>,
     injected: Injected,
+    /// The thermal model's temperature, degrees C (finer than the register's).
+    temperature_c: f64,
+    /// The current it draws now (electronics and motor), A.
+    current_a: f64,
 }
 
 impl VirtualServo {
@@ -102,12 +157,14 @@ impl VirtualServo {
         put(&mut table, r::ID, u16::from(id));
         put(&mut table, r::TORQUE_LIMIT, 1023);
         put(&mut table, r::PRESENT_VOLTAGE, 120);
-        put(&mut table, r::PRESENT_TEMPERATURE, 35);
+        put(&mut table, r::PRESENT_TEMPERATURE, AMBIENT_C as u16);
         let mut s = Self {
             table,
             position: 512.0,
             pending: None,
             injected: Injected::default(),
+            temperature_c: AMBIENT_C,
+            current_a: IDLE_CURRENT_A,
         };
         s.publish(0.0);
         put(&mut s.table, r::GOAL_POSITION, 512);
@@ -147,42 +204,85 @@ impl VirtualServo {
         true
     }
 
-    /// Puts the servo in (or out of) injected conditions.
+    /// Puts the servo in (or out of) injected conditions: overheating is 80 C (beyond the
+    /// factory limit of 70), its end back at [`AMBIENT_C`].
     pub fn inject(&mut self, injected: Injected) {
         self.injected = injected;
-        if injected.overheating {
-            put(&mut self.table, r::PRESENT_TEMPERATURE, 80);
+        let t = if injected.overheating {
+            80.0
         } else {
-            put(&mut self.table, r::PRESENT_TEMPERATURE, 35);
-        }
+            AMBIENT_C
+        };
+        self.set_temperature(t);
     }
 
-    /// The error bits it reports now.
+    /// The temperature the thermal model has reached, degrees C.
+    pub fn temperature_c(&self) -> f64 {
+        self.temperature_c
+    }
+
+    /// The current it draws now (its electronics and its motor), A.
+    pub fn current_a(&self) -> f64 {
+        self.current_a
+    }
+
+    fn set_temperature(&mut self, t: f64) {
+        self.temperature_c = t;
+        put(
+            &mut self.table,
+            r::PRESENT_TEMPERATURE,
+            t.round().clamp(0.0, 255.0) as u16,
+        );
+    }
+
+    /// The error bits it reports now: the injected ones, overheating beyond its temperature
+    /// limit, and input voltage outside its voltage limits.
     fn errors(&self) -> ErrorBits {
         let mut e = ErrorBits(0);
-        if self.injected.overheating {
+        if self.injected.overheating
+            || self.get(r::PRESENT_TEMPERATURE) > self.get(r::TEMPERATURE_LIMIT)
+        {
             e = e.union(ErrorBits::OVERHEATING);
         }
         if self.injected.overload {
             e = e.union(ErrorBits::OVERLOAD);
         }
+        let v = self.get(r::PRESENT_VOLTAGE);
+        if v < self.get(r::MIN_VOLTAGE) || v > self.get(r::MAX_VOLTAGE) {
+            e = e.union(ErrorBits::INPUT_VOLTAGE);
+        }
         e
+    }
+
+    /// Whether an alarm named in the shutdown register is on.
+    fn shut_down(&self) -> bool {
+        self.errors().0 & (self.get(r::SHUTDOWN) as u8) != 0
+    }
+
+    /// A shutdown condition takes the torque away, as the servo does: torque enable and the
+    /// torque limit to 0 (the host must write both again once the alarm has cleared).
+    fn apply_alarms(&mut self) {
+        if self.shut_down() {
+            put(&mut self.table, r::TORQUE_ENABLE, 0);
+            put(&mut self.table, r::TORQUE_LIMIT, 0);
+        }
+    }
+
+    /// The moving speed register as a top speed, position units per second (0, or anything
+    /// above the no-load speed: the no-load speed).
+    fn speed_limit(&self) -> f64 {
+        match self.get(r::MOVING_SPEED) {
+            0 => TOP_SPEED_UNITS_S,
+            v => (ax12::speed_to_rad_s(v).to_degrees() * 1023.0 / 300.0).min(TOP_SPEED_UNITS_S),
+        }
     }
 
     /// Moves toward the goal for `dt_s` seconds.
     pub fn advance(&mut self, dt_s: f64) {
-        // a shutdown condition takes the torque away, as the servo does
-        let shutdown = ErrorBits(self.get(r::SHUTDOWN) as u8);
-        if self.errors().0 & shutdown.0 != 0 {
-            put(&mut self.table, r::TORQUE_ENABLE, 0);
-            put(&mut self.table, r::TORQUE_LIMIT, 0);
-        }
+        self.apply_alarms();
         let goal = f64::from(self.get(r::GOAL_POSITION));
         let on = self.get(r::TORQUE_ENABLE) == 1 && self.get(r::TORQUE_LIMIT) > 0;
-        let speed = match self.get(r::MOVING_SPEED) {
-            0 => TOP_SPEED_UNITS_S,
-            v => (ax12::speed_to_rad_s(v).to_degrees() * 1023.0 / 300.0).min(TOP_SPEED_UNITS_S),
-        };
+        let speed = self.speed_limit();
         let mut velocity = 0.0;
         if on && dt_s > 0.0 {
             let step = (goal - self.position).clamp(-speed * dt_s, speed * dt_s);
@@ -192,15 +292,124 @@ impl VirtualServo {
         self.publish(velocity);
     }
 
+    /// What the control table tells the motor now: torque on only while torque enable is set
+    /// and no shutdown alarm is on; the torque limit as a fraction of the stall torque (0 after
+    /// a shutdown); the goal, the moving speed as a top speed (0: the no-load speed), the
+    /// compliance margins and slopes and the punch as they stand.
+    pub fn command(&self) -> MotorCommand {
+        let torque_on = self.get(r::TORQUE_ENABLE) == 1 && !self.shut_down();
+        let limit = if self.shut_down() {
+            0
+        } else {
+            self.get(r::TORQUE_LIMIT).min(1023)
+        };
+        MotorCommand {
+            torque_on,
+            goal: f64::from(self.get(r::GOAL_POSITION)),
+            speed_limit_units_s: self.speed_limit(),
+            torque_fraction: f64::from(limit) / 1023.0,
+            cw_margin: self.get(r::CW_COMPLIANCE_MARGIN) as u8,
+            ccw_margin: self.get(r::CCW_COMPLIANCE_MARGIN) as u8,
+            cw_slope: self.get(r::CW_COMPLIANCE_SLOPE) as u8,
+            ccw_slope: self.get(r::CCW_COMPLIANCE_SLOPE) as u8,
+            punch: self.get(r::PUNCH),
+        }
+    }
+
+    /// What the joint did over the last `dt_s` seconds, as this servo reports it: present
+    /// position (rounded, within 0-1023), present speed (0.111 rpm units, bit 10 set when turning
+    /// clockwise, toward decreasing positions), present load (the effort as a share of the
+    /// torque limit, 1023 at the limit, bit 10 set when clockwise), the moving flag; the thermal
+    /// model moves on by `dt_s`, and the voltage is the supply's with this servo alone on it
+    /// ([`VirtualChain::sense`] puts the whole chain's current on the supply). An alarm named in
+    /// the shutdown register then takes the torque off.
+    pub fn sense(&mut self, s: &JointSense, dt_s: f64) {
+        self.take_sense(s, dt_s);
+        self.set_supply(SUPPLY_V - SUPPLY_RESISTANCE_OHM * self.current_a);
+        self.apply_alarms();
+    }
+
+    /// [`VirtualServo::sense`] without the voltage and the alarms.
+    fn take_sense(&mut self, s: &JointSense, dt_s: f64) {
+        // not a number from the physics: keep the last reading rather than report garbage
+        if s.position_units.is_finite() {
+            self.position = s.position_units;
+        }
+        let velocity = if s.velocity_units_s.is_finite() {
+            s.velocity_units_s
+        } else {
+            0.0
+        };
+        let effort = if s.effort_nm.is_finite() {
+            s.effort_nm
+        } else {
+            0.0
+        };
+        let pos = self.position.round().clamp(0.0, 1023.0) as u16;
+        put(&mut self.table, r::PRESENT_POSITION, pos);
+        put(&mut self.table, r::PRESENT_SPEED, speed_register(velocity));
+        // load: the effort against the torque the limit allows (an injected overload: full)
+        let limit_nm = f64::from(self.get(r::TORQUE_LIMIT).min(1023)) / 1023.0 * STALL_TORQUE_NM;
+        let share = if limit_nm > 0.0 {
+            effort.abs() / limit_nm
+        } else if effort != 0.0 {
+            1.0
+        } else {
+            0.0
+        };
+        let magnitude = if self.injected.overload {
+            1023
+        } else {
+            (share * 1023.0).round().min(1023.0) as u16
+        };
+        let dir = if effort < 0.0 && magnitude > 0 {
+            0x400
+        } else {
+            0
+        };
+        put(&mut self.table, r::PRESENT_LOAD, magnitude | dir);
+        // moving: away from the goal by more than the compliance margin on that side, or
+        // turning faster than 5 units (0.55 rpm)
+        let goal = f64::from(self.get(r::GOAL_POSITION));
+        let margin = if goal < self.position {
+            self.get(r::CW_COMPLIANCE_MARGIN)
+        } else {
+            self.get(r::CCW_COMPLIANCE_MARGIN)
+        };
+        let away = (goal - self.position).abs() > f64::from(margin) + 0.5;
+        let turning = self.get(r::PRESENT_SPEED) & 0x3FF >= 5;
+        let moving = self.get(r::TORQUE_ENABLE) == 1 && (away || turning);
+        put(&mut self.table, r::MOVING, u16::from(moving));
+        // current and heat
+        let motor_a = STALL_CURRENT_A * (effort.abs() / STALL_TORQUE_NM).min(1.0);
+        self.current_a = IDLE_CURRENT_A + motor_a;
+        if dt_s > 0.0 && dt_s.is_finite() {
+            let steady =
+                AMBIENT_C + (STALL_STEADY_C - AMBIENT_C) * (motor_a / STALL_CURRENT_A).powi(2);
+            // the exact first-order step: stable for any dt
+            let k = 1.0 - (-dt_s / THERMAL_TAU_S).exp();
+            // an injected overheating holds the servo hot until it is cleared
+            if !self.injected.overheating {
+                self.set_temperature(self.temperature_c + (steady - self.temperature_c) * k);
+            }
+        }
+    }
+
+    /// The supply voltage it reads, V (stored in 0.1 V, within 0-25.5 V).
+    fn set_supply(&mut self, volts: f64) {
+        let v = (volts * 10.0).round().clamp(0.0, 255.0) as u16;
+        put(&mut self.table, r::PRESENT_VOLTAGE, v);
+    }
+
     /// Writes the present position, speed, load and moving flag from the model's state.
     fn publish(&mut self, velocity_units_s: f64) {
         let pos = self.position.round().clamp(0.0, 1023.0) as u16;
         put(&mut self.table, r::PRESENT_POSITION, pos);
-        // speed in 0.111 rpm units, bit 10 = clockwise (decreasing positions)
-        let rpm = velocity_units_s.abs() * 300.0 / 1023.0 / 360.0 * 60.0;
-        let units = ((rpm / ax12::RPM_PER_UNIT).round() as u16).min(1023);
-        let dir = if velocity_units_s < 0.0 { 0x400 } else { 0 };
-        put(&mut self.table, r::PRESENT_SPEED, units | dir);
+        put(
+            &mut self.table,
+            r::PRESENT_SPEED,
+            speed_register(velocity_units_s),
+        );
         let load = if self.injected.overload { 1023 } else { 0 };
         put(&mut self.table, r::PRESENT_LOAD, load);
         let moving = (f64::from(self.get(r::GOAL_POSITION)) - self.position).abs() >= 0.5
@@ -261,7 +470,22 @@ impl VirtualServo {
         let fresh = VirtualServo::new(1);
         self.table = fresh.table;
         self.pending = None;
+        // a reset does not cool the servo down
+        self.set_temperature(self.temperature_c);
     }
+}
+
+/// A velocity (position units per second) as the present speed register: 0.111 rpm units,
+/// bit 10 set when clockwise (decreasing positions).
+fn speed_register(velocity_units_s: f64) -> u16 {
+    let rpm = velocity_units_s.abs() * 300.0 / 1023.0 / 360.0 * 60.0;
+    let units = ((rpm / ax12::RPM_PER_UNIT).round() as u16).min(1023);
+    let dir = if velocity_units_s < 0.0 && units > 0 {
+        0x400
+    } else {
+        0
+    };
+    units | dir
 }
 
 fn reg_of(table: &[u8], reg: Register) -> u16 {
@@ -298,6 +522,8 @@ pub struct VirtualChain {
     servos: Vec<VirtualServo>,
     /// The baud-rate code the line runs at (`None`: every servo hears whatever its rate).
     line: Option<u8>,
+    /// Driven by a simulated joint each: [`VirtualChain::advance`] does not move the servos.
+    driven: bool,
 }
 
 impl VirtualChain {
@@ -306,6 +532,42 @@ impl VirtualChain {
         Self {
             servos: ids.iter().map(|&id| VirtualServo::new(id)).collect(),
             line: None,
+            driven: false,
+        }
+    }
+
+    /// Makes the chain driven (`true`: each servo's joint moves in a simulation, which hands
+    /// its senses to [`VirtualChain::sense`]; [`VirtualChain::advance`] only lets the alarms act)
+    /// or self-moving (`false`, the default).
+    pub fn set_driven(&mut self, driven: bool) {
+        self.driven = driven;
+    }
+
+    /// Whether the chain is driven.
+    pub fn driven(&self) -> bool {
+        self.driven
+    }
+
+    /// Each servo's [`VirtualServo::command`], in the chain's order, into `out` (as many as
+    /// both have).
+    pub fn commands(&self, out: &mut [MotorCommand]) {
+        for (o, s) in out.iter_mut().zip(&self.servos) {
+            *o = s.command();
+        }
+    }
+
+    /// Hands each servo its joint's sense (in the chain's order; servos beyond `senses` keep
+    /// their state), then puts the whole chain's current on the one supply: every servo reads
+    /// [`SUPPLY_V`] less [`SUPPLY_RESISTANCE_OHM`] times the sum of all their currents. The
+    /// alarms act last.
+    pub fn sense(&mut self, senses: &[JointSense], dt_s: f64) {
+        for (s, j) in self.servos.iter_mut().zip(senses) {
+            s.take_sense(j, dt_s);
+        }
+        let amps: f64 = self.servos.iter().map(|s| s.current_a).sum();
+        for s in &mut self.servos {
+            s.set_supply(SUPPLY_V - SUPPLY_RESISTANCE_OHM * amps);
+            s.apply_alarms();
         }
     }
 
@@ -345,10 +607,15 @@ impl VirtualChain {
         Self::hears(self.line, s)
     }
 
-    /// Moves every servo on by `dt_s` seconds.
+    /// Moves every servo on by `dt_s` seconds; when driven, only lets the alarms act (the
+    /// joints move in the simulation).
     pub fn advance(&mut self, dt_s: f64) {
         for s in &mut self.servos {
-            s.advance(dt_s);
+            if self.driven {
+                s.apply_alarms();
+            } else {
+                s.advance(dt_s);
+            }
         }
     }
 
@@ -698,5 +965,298 @@ mod tests {
         assert!(other.set_eeprom(&eeprom));
         assert_eq!(other.id(), 1);
         assert!(!other.set_eeprom(&eeprom[..10]));
+    }
+
+    /// A servo on its own at `at`, torque on with the goal there.
+    fn held(at: u16) -> VirtualServo {
+        let mut s = VirtualServo::new(1);
+        s.place(at);
+        s.write(r::TORQUE_ENABLE.address, &[1]);
+        s
+    }
+
+    fn sensed(position: f64, velocity: f64, effort: f64) -> JointSense {
+        JointSense {
+            position_units: position,
+            velocity_units_s: velocity,
+            effort_nm: effort,
+        }
+    }
+
+    #[test]
+    fn the_command_follows_torque_enable_limit_speed_compliance_and_alarms() {
+        let mut s = VirtualServo::new(1);
+        s.place(300);
+        // at power-on: torque off, goal where it stands, full torque limit, no-load speed
+        let c = s.command();
+        assert!(!c.torque_on);
+        assert_eq!(c.goal, 300.0);
+        assert_eq!(c.torque_fraction, 1.0);
+        assert_eq!(c.speed_limit_units_s, TOP_SPEED_UNITS_S);
+        assert_eq!(
+            (c.cw_margin, c.ccw_margin, c.cw_slope, c.ccw_slope),
+            (1, 1, 32, 32)
+        );
+        assert_eq!(c.punch, 32);
+        // a goal turns the torque on; moving speed 100 (11.1 rpm) is 227.1 units/s
+        assert_eq!(
+            s.write(r::GOAL_POSITION.address, &400u16.to_le_bytes()).0,
+            ErrorBits(0)
+        );
+        assert_eq!(
+            s.write(r::MOVING_SPEED.address, &100u16.to_le_bytes()).0,
+            ErrorBits(0)
+        );
+        assert_eq!(
+            s.write(r::TORQUE_LIMIT.address, &512u16.to_le_bytes()).0,
+            ErrorBits(0)
+        );
+        s.write(r::CW_COMPLIANCE_MARGIN.address, &[4, 6, 64, 128]);
+        s.write(r::PUNCH.address, &100u16.to_le_bytes());
+        let c = s.command();
+        assert!(c.torque_on);
+        assert_eq!(c.goal, 400.0);
+        assert!(
+            (c.speed_limit_units_s - 227.1).abs() < 0.1,
+            "{}",
+            c.speed_limit_units_s
+        );
+        assert!((c.torque_fraction - 512.0 / 1023.0).abs() < 1e-12);
+        assert_eq!(
+            (c.cw_margin, c.ccw_margin, c.cw_slope, c.ccw_slope),
+            (4, 6, 64, 128)
+        );
+        assert_eq!(c.punch, 100);
+        // a moving speed above the no-load speed is the no-load speed
+        s.write(r::MOVING_SPEED.address, &1023u16.to_le_bytes());
+        assert_eq!(s.command().speed_limit_units_s, TOP_SPEED_UNITS_S);
+        // torque enable 0: off, whatever the rest
+        s.write(r::TORQUE_ENABLE.address, &[0]);
+        assert!(!s.command().torque_on);
+        s.write(r::TORQUE_ENABLE.address, &[1]);
+        // an overheating alarm (in the shutdown register by default) takes the torque away at
+        // once, before any advance, and the advance then clears both registers
+        s.inject(Injected {
+            overheating: true,
+            overload: false,
+        });
+        let c = s.command();
+        assert!(!c.torque_on);
+        assert_eq!(c.torque_fraction, 0.0);
+        s.advance(0.01);
+        assert_eq!((s.get(r::TORQUE_ENABLE), s.get(r::TORQUE_LIMIT)), (0, 0));
+        // an alarm left out of the shutdown register only reports
+        let mut t = held(500);
+        t.write(r::SHUTDOWN.address, &[0]);
+        t.inject(Injected {
+            overheating: false,
+            overload: true,
+        });
+        assert!(t.command().torque_on);
+        assert!(t.errors().0 & ErrorBits::OVERLOAD.0 != 0);
+    }
+
+    #[test]
+    fn sensed_speed_and_load_carry_their_direction_in_bit_10_and_scale_to_the_torque_limit() {
+        let mut s = held(500);
+        // 227.1 units/s counter-clockwise (increasing) is 100 speed units, no direction bit
+        s.sense(&sensed(510.4, 227.1, 0.75), 0.01);
+        assert_eq!(s.get(r::PRESENT_POSITION), 510);
+        assert!((i32::from(s.get(r::PRESENT_SPEED)) - 100).abs() <= 1);
+        // half the stall torque against the full limit: 511.5 of 1023
+        assert!((i32::from(s.get(r::PRESENT_LOAD)) - 512).abs() <= 1);
+        // clockwise: bit 10 on both
+        s.sense(&sensed(489.6, -227.1, -0.75), 0.01);
+        assert_eq!(s.get(r::PRESENT_POSITION), 490);
+        assert_eq!(s.get(r::PRESENT_SPEED) & 0x400, 0x400);
+        assert!((i32::from(s.get(r::PRESENT_SPEED) & 0x3FF) - 100).abs() <= 1);
+        assert_eq!(s.get(r::PRESENT_LOAD) & 0x400, 0x400);
+        assert!(ax12::load_to_fraction(s.get(r::PRESENT_LOAD)) < -0.49);
+        // the load is of the torque limit: the same 0.75 N*m at a limit of half is full load
+        s.write(r::TORQUE_LIMIT.address, &512u16.to_le_bytes());
+        s.sense(&sensed(500.0, 0.0, 0.75), 0.01);
+        assert!(s.get(r::PRESENT_LOAD) >= 1021, "{}", s.get(r::PRESENT_LOAD));
+        // a quarter of that limit's torque: a quarter of the scale
+        s.sense(&sensed(500.0, 0.0, 1.5 * 512.0 / 1023.0 / 4.0), 0.01);
+        assert!((i32::from(s.get(r::PRESENT_LOAD)) - 256).abs() <= 1);
+        // beyond the limit (the joint pushed): saturated at 1023, never into the direction bit
+        s.sense(&sensed(500.0, 0.0, 3.0), 0.01);
+        assert_eq!(s.get(r::PRESENT_LOAD), 1023);
+        // still, resting: no speed, no load, and the position held within 0-1023
+        s.sense(&sensed(-7.0, 0.0, 0.0), 0.01);
+        assert_eq!(
+            (
+                s.get(r::PRESENT_POSITION),
+                s.get(r::PRESENT_SPEED),
+                s.get(r::PRESENT_LOAD)
+            ),
+            (0, 0, 0)
+        );
+        s.sense(&sensed(1100.0, 0.0, 0.0), 0.01);
+        assert_eq!(s.get(r::PRESENT_POSITION), 1023);
+        // not a number from the physics: the last reading stays, nothing garbled
+        s.sense(&sensed(f64::NAN, f64::INFINITY, f64::NAN), 0.01);
+        assert_eq!(
+            (
+                s.get(r::PRESENT_POSITION),
+                s.get(r::PRESENT_SPEED),
+                s.get(r::PRESENT_LOAD)
+            ),
+            (1023, 0, 0)
+        );
+        // moving: far from the goal, or turning; still within the margin is not moving
+        let mut m = held(500);
+        m.sense(&sensed(500.4, 0.0, 0.1), 0.01);
+        assert_eq!(m.get(r::MOVING), 0);
+        m.sense(&sensed(520.0, 0.0, 0.1), 0.01);
+        assert_eq!(m.get(r::MOVING), 1);
+        m.sense(&sensed(500.0, 50.0, 0.1), 0.01);
+        assert_eq!(m.get(r::MOVING), 1);
+    }
+
+    #[test]
+    fn a_stalled_servo_heats_up_trips_its_alarm_and_cools_at_rest() {
+        let mut s = held(500);
+        let dt = 0.01;
+        // half the stall torque for 30 minutes: it settles near 51 C, no alarm
+        for _ in 0..180_000 {
+            s.sense(&sensed(500.0, 0.0, 0.75), dt);
+        }
+        let warm = s.temperature_c();
+        assert!((warm - 51.25).abs() < 0.5, "{warm}");
+        assert!(s.command().torque_on);
+        // a full stall: warmer every minute, the 70 C limit passed after about 186 s of it
+        let mut last = s.temperature_c();
+        let mut tripped_at = None;
+        for step in 1..=60_000u32 {
+            s.sense(&sensed(500.0, 0.0, 1.5), dt);
+            let t = f64::from(step) * dt;
+            if step % 3000 == 0 {
+                assert!(s.temperature_c() > last + 1.0, "at {t} s");
+                last = s.temperature_c();
+            }
+            if s.errors().0 & ErrorBits::OVERHEATING.0 != 0 {
+                tripped_at = Some(t);
+                break;
+            }
+        }
+        let at = tripped_at.expect("the overheating alarm");
+        // from 51 C rather than 35 C: sooner than from cold, by the model's own solution
+        let expected = THERMAL_TAU_S * ((STALL_STEADY_C - warm) / (STALL_STEADY_C - 70.5)).ln();
+        assert!(
+            (at - expected).abs() < 2.0,
+            "tripped at {at} s, expected {expected}"
+        );
+        assert_eq!(s.get(r::PRESENT_TEMPERATURE), 71);
+        // the shutdown register took the torque off: the joint goes limp
+        assert_eq!((s.get(r::TORQUE_ENABLE), s.get(r::TORQUE_LIMIT)), (0, 0));
+        assert!(!s.command().torque_on);
+        // limp, no effort: it cools toward ambient, the alarm clears below the limit
+        for _ in 0..60_000 {
+            s.sense(&sensed(480.0, 0.0, 0.0), dt);
+        }
+        assert!(s.temperature_c() < 70.0 && s.temperature_c() > AMBIENT_C);
+        assert_eq!(s.errors(), ErrorBits(0));
+        for _ in 0..600_000 {
+            s.sense(&sensed(480.0, 0.0, 0.0), dt);
+        }
+        assert!(
+            (s.temperature_c() - AMBIENT_C).abs() < 0.5,
+            "{}",
+            s.temperature_c()
+        );
+        // the torque stays off until the host writes it back (as the servo's shutdown does)
+        assert!(!s.command().torque_on);
+        s.write(r::TORQUE_LIMIT.address, &1023u16.to_le_bytes());
+        s.write(r::TORQUE_ENABLE.address, &[1]);
+        assert!(s.command().torque_on);
+        // and one step of an hour is as stable as many small ones
+        let mut big = held(500);
+        big.sense(&sensed(500.0, 0.0, 1.5), 3600.0);
+        assert!((big.temperature_c() - STALL_STEADY_C).abs() < 0.1);
+    }
+
+    #[test]
+    fn the_supply_sags_with_the_whole_chains_current() {
+        let mut c = VirtualChain::new(&[1, 2, 3]);
+        c.set_driven(true);
+        let rest = [sensed(512.0, 0.0, 0.0); 3];
+        c.sense(&rest, 0.01);
+        // 3 x 50 mA through 0.25 ohm: 11.96 V, 120 in 0.1 V
+        for s in c.servos() {
+            assert_eq!(s.get(r::PRESENT_VOLTAGE), 120);
+        }
+        // one servo at stall: 1.5 A more on everyone's supply, 0.375 V down, for all three
+        let one = [sensed(512.0, 0.0, 1.5), rest[1], rest[2]];
+        c.sense(&one, 0.01);
+        let volts: Vec<u16> = c
+            .servos()
+            .iter()
+            .map(|s| s.get(r::PRESENT_VOLTAGE))
+            .collect();
+        assert_eq!(volts, [116, 116, 116]);
+        // all three at stall, clockwise: 4.65 A, 10.84 V
+        c.sense(&[sensed(512.0, 0.0, -1.5); 3], 0.01);
+        let v = c.servos()[2].get(r::PRESENT_VOLTAGE);
+        assert_eq!(v, 108);
+        let amps: f64 = c.servos().iter().map(VirtualServo::current_a).sum();
+        assert!((amps - 4.65).abs() < 1e-9);
+        // a servo sensed alone reads its own current only
+        let mut s = held(512);
+        s.sense(&sensed(512.0, 0.0, 1.5), 0.01);
+        assert_eq!(s.get(r::PRESENT_VOLTAGE), 116);
+        // a voltage limit above the sagging supply: the input voltage alarm
+        s.write(r::MIN_VOLTAGE.address, &[118]);
+        s.sense(&sensed(512.0, 0.0, 1.5), 0.01);
+        assert_eq!(s.errors(), ErrorBits::INPUT_VOLTAGE);
+        s.sense(&sensed(512.0, 0.0, 0.0), 0.01);
+        assert_eq!(s.errors(), ErrorBits(0));
+    }
+
+    #[test]
+    fn a_driven_chain_does_not_move_itself_but_its_alarms_still_act() {
+        let mut c = VirtualChain::new(&[1]);
+        c.set_driven(true);
+        assert!(c.driven());
+        send(&mut c, Packet::write(1, 30, &700u16.to_le_bytes()).unwrap()).unwrap();
+        for _ in 0..100 {
+            c.advance(0.01);
+        }
+        assert_eq!(
+            c.servo(1).unwrap().get(r::PRESENT_POSITION),
+            512,
+            "not moved"
+        );
+        let mut out = [MotorCommand::default(); 1];
+        c.commands(&mut out);
+        assert!(out[0].torque_on);
+        assert_eq!(out[0].goal, 700.0);
+        // the joint moves it, and a read says where
+        c.sense(&[sensed(650.2, 120.0, 0.3)], 0.01);
+        let pos = send(&mut c, Packet::read(1, 36, 2).unwrap()).unwrap();
+        assert_eq!(word(&pos), 650);
+        // an injected overheating shuts the torque off on the next advance
+        c.servo_mut(1).unwrap().inject(Injected {
+            overheating: true,
+            overload: false,
+        });
+        c.advance(0.01);
+        let s = c.servo(1).unwrap();
+        assert_eq!((s.get(r::TORQUE_ENABLE), s.get(r::TORQUE_LIMIT)), (0, 0));
+        c.commands(&mut out);
+        assert!(!out[0].torque_on);
+        // not driven: the servo moves itself again
+        c.servo_mut(1).unwrap().inject(Injected::default());
+        c.set_driven(false);
+        send(
+            &mut c,
+            Packet::write(1, 34, &1023u16.to_le_bytes()).unwrap(),
+        )
+        .unwrap();
+        send(&mut c, Packet::write(1, 30, &700u16.to_le_bytes()).unwrap()).unwrap();
+        for _ in 0..100 {
+            c.advance(0.01);
+        }
+        assert_eq!(c.servo(1).unwrap().get(r::PRESENT_POSITION), 700);
     }
 }
