@@ -1,0 +1,441 @@
+//! The z-buffered triangle rasteriser: clipping in camera space, projection, exact fixed-point
+//! coverage, and attribute planes for perspective-correct interpolation.
+//!
+//! Triangles are clipped against the near plane and a guard band a little wider than the image
+//! (so nothing behind the camera or far off-screen reaches the fixed-point stage), projected,
+//! snapped to 1/16 pixel and culled when they face away. Coverage is decided with integer edge
+//! functions and a tie rule on edges, so triangles sharing an edge cover each pixel centre on it
+//! exactly once (no cracks, no double cover). Attributes (1/z, and the normal times 1/z) are
+//! planes over the pixel grid, evaluated directly at each pixel: a pixel's value depends only on
+//! its triangle and its position, never on how the image is split between threads.
+
+use bica_hw::camera::Intrinsics;
+use glam::Vec3;
+
+/// Sub-pixel steps per pixel of the snapped vertices.
+const SUB: i64 = 16;
+/// How far (pixels) beyond the image's edges triangles are kept before clipping them.
+const GUARD: f32 = 32.0;
+/// The near clipping plane, metres in front of the camera.
+pub(crate) const NEAR_M: f32 = 0.05;
+/// Most triangles one triangle becomes after clipping against five planes (an octagon's fan).
+pub(crate) const MAX_SPLIT: usize = 6;
+
+/// A linear function over the pixel grid: `c + gx * (col - col0) + gy * (row - row0)` at the
+/// centre of pixel (col, row), with (col0, row0) the triangle's first column and row.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Plane {
+    pub c: f32,
+    pub gx: f32,
+    pub gy: f32,
+}
+
+impl Plane {
+    #[inline]
+    pub fn at(&self, dx: f32, dy: f32) -> f32 {
+        self.c + self.gx * dx + self.gy * dy
+    }
+}
+
+/// A projected triangle ready to rasterise.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Tri {
+    /// Vertices in 1/16 pixel, counter-clockwise in image coordinates (positive area).
+    pub x: [i32; 3],
+    pub y: [i32; 3],
+    /// First and last column and row whose centres may be covered (inside the image).
+    pub col0: i32,
+    pub col1: i32,
+    pub row0: i32,
+    pub row1: i32,
+    /// 1/z (1/metres) over the pixels.
+    pub inv_z: Plane,
+    /// The primitive it belongs to.
+    pub prim: u32,
+}
+
+/// One camera: the pinhole it projects through and the planes it clips against.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct View {
+    fx: f32,
+    fy: f32,
+    cx: f32,
+    cy: f32,
+    width: i32,
+    height: i32,
+    /// Clip planes `n . p + d >= 0` (camera space): near, then the guard band's four sides.
+    planes: [(Vec3, f32); 5],
+}
+
+/// A vertex being clipped: camera-space position and (world) normal.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct ClipVertex {
+    pub p: Vec3,
+    pub n: Vec3,
+}
+
+impl View {
+    /// A view through `intr` whose principal point is moved right by `extra_left` pixels and
+    /// whose image is `extra_left + extra_right` wider.
+    pub fn new(intr: &Intrinsics, extra_left: usize, extra_right: usize) -> Self {
+        let cx = intr.cx + extra_left as f32;
+        let w = (intr.width + extra_left + extra_right) as f32;
+        let h = intr.height as f32;
+        let (fx, fy, cy) = (intr.fx, intr.fy, intr.cy);
+        // u = cx - fx x / z >= -G  <=>  (cx + G) z - fx x >= 0, and so on (z > 0 by then)
+        let planes = [
+            (Vec3::Z, -NEAR_M),
+            (Vec3::new(-fx, 0.0, cx + GUARD), 0.0),
+            (Vec3::new(fx, 0.0, w + GUARD - cx), 0.0),
+            (Vec3::new(0.0, -fy, cy + GUARD), 0.0),
+            (Vec3::new(0.0, fy, h + GUARD - cy), 0.0),
+        ];
+        Self {
+            fx,
+            fy,
+            cx,
+            cy,
+            width: w as i32,
+            height: intr.height as i32,
+            planes,
+        }
+    }
+
+    /// Clips, projects and culls one triangle (counter-clockwise seen from outside its solid),
+    /// handing each visible piece to `emit` with the clipped vertices behind its corners.
+    pub fn setup(
+        &self,
+        tri: [ClipVertex; 3],
+        prim: u32,
+        mut emit: impl FnMut(Tri, [ClipVertex; 3]),
+    ) {
+        // a triangle whose plane faces away from the eye (at the origin) is culled before any
+        // clipping or projection: about half of every closed mesh. Only clear cases (by a
+        // relative margin); edge-on ones are left to the exact test on the snapped corners.
+        let (p0, p1, p2) = (tri[0].p, tri[1].p, tri[2].p);
+        let normal = (p1 - p0).cross(p2 - p0);
+        if normal.dot(p0) > 1e-3 * normal.length() * p0.length() {
+            return;
+        }
+        let mut dist = [[0.0f32; 3]; 5];
+        let mut clipped = false;
+        for (k, (n, d)) in self.planes.iter().enumerate() {
+            for i in 0..3 {
+                dist[k][i] = n.dot(tri[i].p) + d;
+            }
+            let inside = dist[k].iter().filter(|&&v| v >= 0.0).count();
+            if inside == 0 {
+                return;
+            }
+            clipped |= inside < 3;
+        }
+        if !dist.iter().flatten().all(|v| v.is_finite()) {
+            return;
+        }
+        let mut poly = [ClipVertex::default(); 9];
+        let mut count = 3;
+        poly[..3].copy_from_slice(&tri);
+        if clipped {
+            let mut scratch = [ClipVertex::default(); 9];
+            for (n, d) in &self.planes {
+                let mut out = 0;
+                for i in 0..count {
+                    let a = poly[i];
+                    let b = poly[(i + 1) % count];
+                    let (da, db) = (n.dot(a.p) + d, n.dot(b.p) + d);
+                    if da >= 0.0 {
+                        scratch[out] = a;
+                        out += 1;
+                    }
+                    if (da >= 0.0) != (db >= 0.0) {
+                        let t = da / (da - db);
+                        scratch[out] = ClipVertex {
+                            p: a.p + (b.p - a.p) * t,
+                            n: a.n + (b.n - a.n) * t,
+                        };
+                        out += 1;
+                    }
+                }
+                count = out;
+                poly[..count].copy_from_slice(&scratch[..count]);
+                if count < 3 {
+                    return;
+                }
+            }
+        }
+        let mut sx = [0i32; 9];
+        let mut sy = [0i32; 9];
+        let mut iz = [0.0f32; 9];
+        // keep snapped coordinates inside the guard band (clipping leaves them there up to
+        // rounding), so the integer arithmetic below has known bounds
+        let lim_x = (self.width as f32 + 2.0 * GUARD) * SUB as f32;
+        let lim_y = (self.height as f32 + 2.0 * GUARD) * SUB as f32;
+        for i in 0..count {
+            let p = poly[i].p;
+            let z = p.z.max(NEAR_M * 0.5);
+            iz[i] = 1.0 / z;
+            let u = self.cx - self.fx * p.x * iz[i];
+            let v = self.cy - self.fy * p.y * iz[i];
+            sx[i] = round(u * SUB as f32).clamp(-lim_x, lim_x) as i32;
+            sy[i] = round(v * SUB as f32).clamp(-lim_y, lim_y) as i32;
+        }
+        for k in 1..count - 1 {
+            // front faces are clockwise in image coordinates (v grows downward): swap two
+            // corners so the kept triangle has positive area
+            let idx = [0, k + 1, k];
+            let (x, y) = (idx.map(|i| sx[i]), idx.map(|i| sy[i]));
+            let area = i64::from(x[1] - x[0]) * i64::from(y[2] - y[0])
+                - i64::from(y[1] - y[0]) * i64::from(x[2] - x[0]);
+            if area <= 0 {
+                continue;
+            }
+            // pixels whose centres (16 col + 8 in fixed point) lie inside the bounding box
+            let first = |m: i32| -(-(i64::from(m) - SUB / 2)).div_euclid(SUB);
+            let last = |m: i32| (i64::from(m) - SUB / 2).div_euclid(SUB);
+            let col0 = first(*x.iter().min().unwrap_or(&0)).max(0);
+            let col1 = last(*x.iter().max().unwrap_or(&0)).min(i64::from(self.width) - 1);
+            let row0 = first(*y.iter().min().unwrap_or(&0)).max(0);
+            let row1 = last(*y.iter().max().unwrap_or(&0)).min(i64::from(self.height) - 1);
+            if col0 > col1 || row0 > row1 {
+                continue;
+            }
+            let (col0, col1, row0, row1) = (col0 as i32, col1 as i32, row0 as i32, row1 as i32);
+            let mut tri = Tri {
+                x,
+                y,
+                col0,
+                col1,
+                row0,
+                row1,
+                inv_z: Plane::default(),
+                prim,
+            };
+            tri.inv_z = tri.plane(idx.map(|i| iz[i]));
+            emit(tri, idx.map(|i| poly[i]));
+        }
+    }
+}
+
+/// The nearest integer (ties to even) of a value of magnitude below 2^22, NaN kept (the
+/// clamp after it is what bounds it): without SSE4.1 `f32::round` is a library call.
+#[inline]
+fn round(x: f32) -> f32 {
+    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23: keeps negatives in the same binade
+    if x.abs() < 4_194_304.0 {
+        (x + MAGIC) - MAGIC
+    } else {
+        x
+    }
+}
+
+impl Tri {
+    /// The plane over this triangle's pixels through the values `a` at its corners.
+    pub fn plane(&self, a: [f32; 3]) -> Plane {
+        let px = |fixed: i32| fixed as f32 / SUB as f32;
+        attribute_plane(
+            self.x.map(px),
+            self.y.map(px),
+            a,
+            self.col0 as f32 + 0.5,
+            self.row0 as f32 + 0.5,
+        )
+    }
+}
+
+/// The plane through attribute values `a` at the (pixel-unit) corners `x`, `y`, expressed
+/// relative to the point (`ox`, `oy`).
+pub(crate) fn attribute_plane(x: [f32; 3], y: [f32; 3], a: [f32; 3], ox: f32, oy: f32) -> Plane {
+    let (d1x, d1y) = (f64::from(x[1] - x[0]), f64::from(y[1] - y[0]));
+    let (d2x, d2y) = (f64::from(x[2] - x[0]), f64::from(y[2] - y[0]));
+    let det = d1x * d2y - d1y * d2x;
+    if det == 0.0 {
+        return Plane {
+            c: a[0],
+            ..Plane::default()
+        };
+    }
+    let (a0, da1, da2) = (
+        f64::from(a[0]),
+        f64::from(a[1] - a[0]),
+        f64::from(a[2] - a[0]),
+    );
+    let gx = (da1 * d2y - da2 * d1y) / det;
+    let gy = (da2 * d1x - da1 * d2x) / det;
+    let c = a0 + gx * (f64::from(ox) - f64::from(x[0])) + gy * (f64::from(oy) - f64::from(y[0]));
+    Plane {
+        c: c as f32,
+        gx: gx as f32,
+        gy: gy as f32,
+    }
+}
+
+/// Calls `visit(col, row, dx, dy)` for every pixel of rows `rows.0..rows.1` whose centre `tri`
+/// covers (`dx`, `dy`: the pixel's offset from the triangle's first column and row).
+#[cfg(test)]
+pub(crate) fn cover(tri: &Tri, rows: (i32, i32), mut visit: impl FnMut(i32, i32, f32, f32)) {
+    spans(tri, rows, |row, lo, hi| {
+        let dy = (row - tri.row0) as f32;
+        for i in lo..=hi {
+            visit(tri.col0 + i, row, i as f32, dy);
+        }
+    });
+}
+
+/// Calls `visit(row, lo, hi)` for every row of `rows.0..rows.1` that `tri` covers, with the
+/// covered pixel centres `tri.col0 + lo ..= tri.col0 + hi` (never an empty span).
+#[inline]
+pub(crate) fn spans(tri: &Tri, rows: (i32, i32), mut visit: impl FnMut(i32, i32, i32)) {
+    let r0 = tri.row0.max(rows.0);
+    let r1 = tri.row1.min(rows.1 - 1);
+    if r0 > r1 {
+        return;
+    }
+    // edge k runs from corner k+1 to corner k+2; E >= 0 inside (with the tie rule below)
+    let mut base = [0i64; 3];
+    let mut step_x = [0i64; 3];
+    let mut step_y = [0i64; 3];
+    for k in 0..3 {
+        let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+        let (ax, ay) = (i64::from(tri.x[a]), i64::from(tri.y[a]));
+        let (bx, by) = (i64::from(tri.x[b]), i64::from(tri.y[b]));
+        let (ex, ey) = (bx - ax, by - ay);
+        // the value at the centre of pixel (col0, 0)
+        let cx = i64::from(tri.col0) * SUB + SUB / 2;
+        let cy = SUB / 2;
+        // an edge owns the centres exactly on it if it runs down, or left along a row; its
+        // reverse (the neighbour's) then does not
+        let owns = ey > 0 || (ey == 0 && ex < 0);
+        base[k] = ex * (cy - ay) - ey * (cx - ax) - i64::from(!owns);
+        step_x[k] = -ey * SUB;
+        step_y[k] = ex * SUB;
+    }
+    // the reciprocal steps, for a quick estimate of each edge's crossing (then made exact)
+    let inv = step_x.map(|a| if a == 0 { 0.0 } else { 1.0 / a as f64 });
+    let span = i64::from(tri.col1 - tri.col0);
+    for row in r0..=r1 {
+        let (mut lo, mut hi) = (0i64, span);
+        for k in 0..3 {
+            let e = base[k] + step_y[k] * i64::from(row);
+            let a = step_x[k];
+            let inside = |i: i64| e + a * i >= 0;
+            if a == 0 {
+                if e < 0 {
+                    hi = -1;
+                }
+            } else if a > 0 {
+                if e < 0 {
+                    // the first i with e + a i >= 0
+                    let mut i = (-e as f64 * inv[k]) as i64;
+                    while !inside(i) {
+                        i += 1;
+                    }
+                    while i > 0 && inside(i - 1) {
+                        i -= 1;
+                    }
+                    lo = lo.max(i);
+                }
+            } else if e < 0 {
+                hi = -1;
+            } else {
+                // the last i with e + a i >= 0
+                let mut i = (e as f64 * -inv[k]) as i64;
+                while inside(i + 1) {
+                    i += 1;
+                }
+                while i > 0 && !inside(i) {
+                    i -= 1;
+                }
+                hi = hi.min(i);
+            }
+        }
+        if lo <= hi {
+            visit(row, lo as i32, hi as i32);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const INTR: Intrinsics = bica_hw::camera::RGB;
+
+    fn v(x: f32, y: f32, z: f32) -> ClipVertex {
+        ClipVertex {
+            p: Vec3::new(x, y, z),
+            n: Vec3::NEG_Z,
+        }
+    }
+
+    fn covered(view: &View, tri: [ClipVertex; 3]) -> Vec<u32> {
+        let mut count = vec![0u32; INTR.width * INTR.height];
+        view.setup(tri, 0, |t, _| {
+            cover(&t, (0, INTR.height as i32), |c, r, _, _| {
+                count[r as usize * INTR.width + c as usize] += 1;
+            })
+        });
+        count
+    }
+
+    #[test]
+    fn two_triangles_of_a_quad_cover_each_pixel_once() {
+        let view = View::new(&INTR, 0, 0);
+        // a quad facing the camera at 2 m, split along a diagonal; corners seen
+        // counter-clockwise from the camera (x is to the camera's left)
+        let (a, b, c, d) = (
+            v(0.5, -0.4, 2.0),
+            v(-0.7, -0.3, 2.0),
+            v(-0.6, 0.5, 2.5),
+            v(0.4, 0.6, 2.5),
+        );
+        let one = covered(&view, [a, b, c]);
+        let two = covered(&view, [a, c, d]);
+        let both: Vec<u32> = one.iter().zip(&two).map(|(p, q)| p + q).collect();
+        assert!(both.iter().all(|&n| n <= 1), "a pixel covered twice");
+        let total: u32 = both.iter().sum();
+        assert!(total > 50_000, "{total}");
+        // no cracks: inside the quad's pixel rows, covered pixels form one run per row
+        for row in 0..INTR.height {
+            let line = &both[row * INTR.width..(row + 1) * INTR.width];
+            let starts = line.windows(2).filter(|w| w[0] == 0 && w[1] == 1).count();
+            assert!(starts <= 1, "row {row} has a gap");
+        }
+        // seen from behind, it is culled
+        assert!(covered(&view, [a, c, b]).iter().all(|&n| n == 0));
+    }
+
+    #[test]
+    fn a_triangle_through_the_camera_plane_is_clipped_not_wrapped() {
+        let view = View::new(&INTR, 0, 0);
+        // one corner behind the camera, two in front: only the front part is drawn, and its
+        // 1/z never exceeds the near plane's
+        let tri = [v(0.3, -0.1, 1.0), v(-0.3, -0.1, 1.0), v(0.0, -0.1, -1.0)];
+        let tri = [tri[0], tri[2], tri[1]];
+        let mut pieces = 0;
+        view.setup(tri, 0, |t, _| {
+            pieces += 1;
+            cover(&t, (0, INTR.height as i32), |_, _, dx, dy| {
+                let iz = t.inv_z.at(dx, dy);
+                assert!(iz > 0.0 && iz <= 1.0 / NEAR_M + 1e-3, "{iz}");
+            });
+        });
+        assert!(pieces >= 1);
+        // wholly behind: nothing
+        let behind = [v(0.3, 0.0, -1.0), v(0.0, 0.3, -1.0), v(-0.3, 0.0, -1.0)];
+        assert!(covered(&view, behind).iter().all(|&n| n == 0));
+    }
+
+    #[test]
+    fn attribute_planes_interpolate_their_corners() {
+        let p = attribute_plane(
+            [10.0, 30.0, 10.0],
+            [5.0, 5.0, 25.0],
+            [1.0, 3.0, 5.0],
+            10.0,
+            5.0,
+        );
+        assert!((p.at(0.0, 0.0) - 1.0).abs() < 1e-6);
+        assert!((p.at(20.0, 0.0) - 3.0).abs() < 1e-6);
+        assert!((p.at(0.0, 20.0) - 5.0).abs() < 1e-6);
+    }
+}
