@@ -366,13 +366,18 @@ mod tests {
 
     #[test]
     fn start_order_follows_after() {
-        let c = load_str("t.toml", "[daemons.b]\nperiod_us = 1000\nafter = [\"kinect\"]\n[daemons.a]\nperiod_us = 1000\nafter = [\"b\"]\n").unwrap();
+        let c = load_str("t.toml", "[daemons.b]\nperiod_us = 1000\nafter = [\"world\"]\n[daemons.a]\nperiod_us = 1000\nafter = [\"b\"]\n").unwrap();
         // the embedded defaults' daemons come along; only the dependencies fix an order
         let order = c.start_order();
         let at = |name: &str| order.iter().position(|d| d == name).expect("listed");
-        assert!(at("kinect") < at("b") && at("b") < at("a"), "{order:?}");
-        assert!(at("limbic") < at("motor"), "{order:?}");
-        // kinect, limbic and motor from the defaults, and the two here
+        assert!(at("world") < at("b") && at("b") < at("a"), "{order:?}");
+        assert!(
+            at("limbic") < at("motor") && at("world") < at("motor"),
+            "{order:?}"
+        );
+        // the world, limbic and motor from the defaults (the Kinect's test pattern is off), and
+        // the two here
+        assert!(!order.iter().any(|d| d == "kinect"), "{order:?}");
         assert_eq!(order.len(), 5, "{order:?}");
     }
 }
