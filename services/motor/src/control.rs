@@ -219,6 +219,20 @@ impl Control {
         self.clamped
     }
 
+    /// Another robot is on the bus (the simulated world restarted): every reading is forgotten
+    /// and the motion stopped, so the start rule applies again: no servo is commanded until it
+    /// has been read anew, and each is then held at its new reading. Its torque limits start
+    /// afresh; the last choice is not replayed.
+    pub fn restart(&mut self) {
+        self.player = None;
+        self.playing = None;
+        self.pending = None;
+        self.in_gesture = [false; SERVO_COUNT];
+        self.known = [false; SERVO_COUNT];
+        self.torque_limit = [1023; SERVO_COUNT];
+        self.seen = Seen::default();
+    }
+
     /// Takes in what the bus saw: a servo read for the first time is held at its reading.
     fn take_seen(&mut self, s: Seen) {
         self.seen = s;

@@ -14,10 +14,20 @@
 //! stops the motion); torque off at shutdown.
 //!
 //! Options after `--` (`daemons.motor.args`): `--port PATH` (a USB2Dynamixel, `/dev/ttyUSB0`;
-//! default `virtual`: 18 virtual servos inside this process), `--baud N`, `--urdf FILE`,
+//! default `virtual`: 18 virtual servos inside this process; `world`: the simulated world's
+//! servo bus, see below), `--baud N`, `--urdf FILE`,
 //! `--motions FILE.mtn` (pages named like the gestures replace the built-in ones),
 //! `--hold-after-ms N`, `--limp-after-ms N`, `--cool-torque N`, `--pose standing|sitting|P,...`
-//! (where the virtual servos stand at start).
+//! (where the virtual servos stand at start), `--world-wait-ms N` (10000).
+//!
+//! `--port world`: the bus is the simulated world's (`bica-world`), whose pseudo-terminal
+//! changes every start. The daemon follows the world's status stream (`world_status`, the
+//! service `bica/world/status`, history 1): the bus thread opens the port the latest
+//! `WorldStatus` names, and moves when a later one names another, or when the world restarted
+//! (its status counts from the start again) or its port went away. Each move is to another
+//! robot: the start rule applies anew (nothing is commanded until it has been read on the new
+//! port). With no status naming a port within `--world-wait-ms`, the daemon stops with an error
+//! that says so.
 //!
 //! This file is wiring: the logic is [`bica_motor::control`] (the loop) and
 //! [`bica_motor::servo_bus`] (the bus thread), tested in-process.
@@ -37,11 +47,11 @@ use bica_hw::dynamixel::virtual_bus::{VirtualBus, VirtualBusConfig};
 use bica_hw::dynamixel::virtual_servo::parse_pose;
 use bica_motor::control::{self, Control, Inputs, Settings};
 use bica_motor::safety::Guard;
-use bica_motor::servo_bus::{self, BusHealth, Command, Seen, ServoBus};
+use bica_motor::servo_bus::{self, BusHealth, Command, PortName, Seen, ServoBus};
 use bica_runtime::clock::now_ns;
 use bica_runtime::{DaemonSpec, FramePublisher, FrameSubscriber, Task, Tick};
 use bica_shm_types::servo::SERVO_COUNT;
-use bica_shm_types::{ActionSelection, LimbicState, ServoStates};
+use bica_shm_types::{ActionSelection, LimbicState, ServoStates, WorldStatus};
 use clap::Parser;
 use crossbeam_queue::ArrayQueue;
 
@@ -51,9 +61,13 @@ use crossbeam_queue::ArrayQueue;
     about = "bica-motor's options (after `--`, or `daemons.motor.args`)"
 )]
 struct Options {
-    /// Serial port of the servo bus, or `virtual` for 18 virtual servos in this process.
+    /// Serial port of the servo bus, `virtual` for 18 virtual servos in this process, or
+    /// `world` for the simulated world's bus (the port its status names).
     #[arg(long, default_value = "virtual")]
     port: String,
+    /// With `--port world`: how long to wait for the world to name its servo port.
+    #[arg(long, default_value_t = 10_000)]
+    world_wait_ms: u64,
     /// Baud rate.
     #[arg(long, default_value_t = 1_000_000)]
     baud: u32,
@@ -90,20 +104,76 @@ struct Motor {
     actions: FrameSubscriber<ActionSelection>,
     heartbeat: FrameSubscriber<LimbicState>,
     states: FramePublisher<ServoStates>,
-    commands: Arc<ArrayQueue<Command>>,
+    /// To the bus, with the epoch of the readings each was built on.
+    commands: Arc<ArrayQueue<(u32, Command)>>,
     from_bus: Arc<ArrayQueue<Seen>>,
     bus: BusThread,
     health: Arc<BusHealth>,
+    /// The epoch of the readings the control knows (see [`Seen::epoch`]).
+    epoch: u32,
+    /// On the world's bus: following its status.
+    world: Option<World>,
+}
+
+/// Following the simulated world's status for its servo port.
+struct World {
+    status: FrameSubscriber<WorldStatus>,
+    /// The port last handed to the bus (empty: none yet).
+    port: PortName,
+    /// The `seq` of the last status (a restarted world counts from 1 again).
+    last_seq: u64,
+    /// Ports for the bus thread.
+    to_bus: Arc<ArrayQueue<PortName>>,
+    /// Until when a first port may take.
+    deadline_ns: u64,
+    wait_ms: u64,
+    service: String,
+}
+
+impl World {
+    /// Hands the bus a port the world names for the first time, or again after a restart.
+    /// Never allocates (but for the error, which stops the daemon).
+    fn poll(&mut self, now_ns: u64) -> anyhow::Result<()> {
+        if let Some(frame) = self.status.latest()? {
+            let s = frame.payload();
+            let restarted = s.header.seq <= self.last_seq;
+            self.last_seq = s.header.seq;
+            if !s.servo_port.is_empty() && (s.servo_port != self.port || restarted) {
+                self.port = s.servo_port;
+                let _ = self.to_bus.force_push(s.servo_port);
+            }
+        }
+        if self.port.is_empty() && now_ns > self.deadline_ns {
+            anyhow::bail!(
+                "--port world: no WorldStatus naming a servo port on `{}` (stream world_status) \
+                 within {} ms: is the world daemon (bica-world) running on this system?",
+                self.service,
+                self.wait_ms
+            );
+        }
+        Ok(())
+    }
 }
 
 impl Task for Motor {
     fn tick(&mut self, tick: &Tick) -> anyhow::Result<()> {
+        let now = now_ns();
+        if let Some(w) = self.world.as_mut() {
+            w.poll(now)?;
+        }
         let mut seen = None;
         while let Some(s) = self.from_bus.pop() {
             seen = Some(s);
         }
+        if let Some(s) = &seen
+            && s.epoch != self.epoch
+        {
+            // another robot on the bus: the start rule again
+            self.control.restart();
+            self.epoch = s.epoch;
+        }
         let inputs = Inputs {
-            now_ns: now_ns(),
+            now_ns: now,
             seen,
             heartbeat: self.heartbeat.latest()?.is_some(),
             action: self
@@ -113,7 +183,7 @@ impl Task for Motor {
         };
         let out = self.control.tick(inputs);
         if let Some(c) = out.command {
-            let _ = self.commands.force_push(c);
+            let _ = self.commands.force_push((self.epoch, c));
         }
         let seen = *self.control.seen();
         let guard = match out.guard {
@@ -194,7 +264,15 @@ fn main() -> ExitCode {
                 now_ns(),
             )?;
             let ids: Vec<u8> = (1..=SERVO_COUNT as u8).collect();
-            let (port, virtual_bus) = if options.port == "virtual" {
+            let world_mode = options.port == "world";
+            let (port, virtual_bus) = if world_mode {
+                if options.pose != "standing" {
+                    tracing::warn!(
+                        "--pose is for `--port virtual`; the world's scene poses its robot"
+                    );
+                }
+                (PathBuf::new(), None)
+            } else if options.port == "virtual" {
                 let positions = parse_pose(&options.pose, &ids)
                     .map_err(|e| anyhow::anyhow!("daemons.{}.args: --pose: {e}", setup.name))?;
                 let v = VirtualBus::start(VirtualBusConfig {
@@ -213,6 +291,21 @@ fn main() -> ExitCode {
             let from_bus = Arc::new(ArrayQueue::new(2));
             let health = Arc::new(BusHealth::default());
             let stop = Arc::new(AtomicBool::new(false));
+            let world = if world_mode {
+                let stream = setup.config.stream("world_status")?;
+                Some(World {
+                    status: setup.ipc.subscriber(stream)?,
+                    port: PortName::empty(),
+                    last_seq: 0,
+                    to_bus: Arc::new(ArrayQueue::new(1)),
+                    deadline_ns: now_ns()
+                        .saturating_add(options.world_wait_ms.saturating_mul(1_000_000)),
+                    wait_ms: options.world_wait_ms,
+                    service: stream.service.clone(),
+                })
+            } else {
+                None
+            };
             let handle = {
                 let (commands, from_bus, health, stop) = (
                     commands.clone(),
@@ -220,10 +313,17 @@ fn main() -> ExitCode {
                     health.clone(),
                     stop.clone(),
                 );
-                let bus = ServoBus::new(BusConfig::new(port, options.baud), period);
+                let ports = world.as_ref().map(|w| w.to_bus.clone());
+                let bus = if world_mode {
+                    ServoBus::for_world(options.baud, period)
+                } else {
+                    ServoBus::new(BusConfig::new(port, options.baud), period)
+                };
                 std::thread::Builder::new()
                     .name("servo-bus".into())
-                    .spawn(move || servo_bus::serve(bus, commands, from_bus, health, stop))?
+                    .spawn(move || {
+                        servo_bus::serve_tagged(bus, commands, from_bus, health, stop, ports)
+                    })?
             };
             Ok(Motor {
                 control,
@@ -240,6 +340,8 @@ fn main() -> ExitCode {
                     _virtual: virtual_bus,
                 },
                 health,
+                epoch: 0,
+                world,
             })
         },
     )

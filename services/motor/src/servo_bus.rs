@@ -3,7 +3,14 @@
 //! the servos' state round-robin in the bus time left, and reopens a port that went away. The
 //! loop and this thread meet only in two lock-free queues, so a slow or dead bus cannot make the
 //! loop miss its deadline.
+//!
+//! On the simulated world's bus ([`ServoBus::for_world`], [`serve_tagged`]) the port is the one
+//! the world announces, and it can change: each time the bus moves to another robot (a new port
+//! announced, or the world's port gone), it starts a new *epoch*: everything it had read is
+//! forgotten, its readings carry the new epoch, and it takes no command built on an older one,
+//! so the start rule holds for the new robot as for the first.
 
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -11,8 +18,12 @@ use std::time::{Duration, Instant};
 use bica_hw::dynamixel::ax12::registers as r;
 use bica_hw::dynamixel::bus::{Bus, BusConfig, BusError};
 use bica_hw::dynamixel::protocol::ErrorBits;
+use bica_shm_types::fixed_str::FixedStr;
 use bica_shm_types::servo::SERVO_COUNT;
 use crossbeam_queue::ArrayQueue;
+
+/// A port path as the world announces it ([`bica_shm_types::WorldStatus::servo_port`]).
+pub type PortName = FixedStr<64>;
 
 /// What the loop asks of the bus.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -47,6 +58,9 @@ pub struct Seen {
     pub error: [u8; SERVO_COUNT],
     /// 1 where the last read of the servo succeeded.
     pub responded: [u8; SERVO_COUNT],
+    /// Which robot these readings are of: 0 on the port given at start, one more each time
+    /// the bus moves to another robot (the world's bus only).
+    pub epoch: u32,
 }
 
 /// Counters the bus thread keeps for the loop's health and logs.
@@ -110,6 +124,12 @@ pub struct ServoBus {
     written: Option<([u16; SERVO_COUNT], bool, [bool; SERVO_COUNT])>,
     command: Option<Command>,
     alarms: [u8; SERVO_COUNT],
+    /// The readings' epoch: see [`Seen::epoch`].
+    epoch: u32,
+    /// No port yet: the world has not announced one.
+    parked: bool,
+    /// The world's bus: a port that goes away took its robot with it.
+    world: bool,
 }
 
 impl ServoBus {
@@ -126,6 +146,20 @@ impl ServoBus {
             written: None,
             command: None,
             alarms: [0; SERVO_COUNT],
+            epoch: 0,
+            parked: false,
+            world: false,
+        }
+    }
+
+    /// A bus on the simulated world's port at `baud`, cycling every `period`: no port until
+    /// [`ServoBus::switch_port`] gives one (the world announces it), and a port that goes away
+    /// ends the epoch (the world's robot went with it).
+    pub fn for_world(baud: u32, period: Duration) -> Self {
+        Self {
+            parked: true,
+            world: true,
+            ..Self::new(BusConfig::new(PathBuf::new(), baud), period)
         }
     }
 
@@ -134,10 +168,50 @@ impl ServoBus {
         self.command = Some(c);
     }
 
+    /// The command to carry out from the next cycle on, if it was built on readings of this
+    /// epoch (one built on another robot's is dropped). Returns whether it was taken.
+    pub fn command_in(&mut self, epoch: u32, c: Command) -> bool {
+        let take = epoch == self.epoch;
+        if take {
+            self.command = Some(c);
+        }
+        take
+    }
+
+    /// The epoch of the readings now.
+    pub fn epoch(&self) -> u32 {
+        self.epoch
+    }
+
+    /// Moves to the port `port` (another robot: a new epoch begins), opening it on the next
+    /// cycle.
+    pub fn switch_port(&mut self, port: PathBuf) {
+        self.bus = None;
+        self.config.port = port;
+        self.parked = false;
+        self.last_try = Instant::now() - Duration::from_secs(2);
+        self.forget();
+    }
+
+    /// Another robot: what was read and commanded is forgotten, a new epoch begins.
+    fn forget(&mut self) {
+        self.epoch = self.epoch.wrapping_add(1);
+        self.command = None;
+        self.written = None;
+        self.next_read = 0;
+        self.state = Seen {
+            epoch: self.epoch,
+            ..Seen::default()
+        };
+    }
+
     /// One cycle: the command written, then as many reads as fit in four fifths of the period.
     /// Returns what the bus has seen.
     pub fn cycle(&mut self, health: &BusHealth) -> Seen {
         let started = Instant::now();
+        if self.parked {
+            return self.state;
+        }
         let Some(b) = self.bus.as_mut() else {
             // nobody answers while the port is away
             self.state.responded = [0; SERVO_COUNT];
@@ -225,6 +299,12 @@ impl ServoBus {
                 self.bus = None;
                 self.state.responded = [0; SERVO_COUNT];
                 self.last_try = Instant::now();
+                if self.world {
+                    // the world that served it stopped: whatever answers there next is a new
+                    // robot, read before it is moved
+                    tracing::info!("servo bus: the world's port went away; its robot is forgotten");
+                    self.forget();
+                }
             }
         }
         self.state
@@ -263,4 +343,138 @@ pub fn serve(
         std::thread::sleep(bus.period.saturating_sub(started.elapsed()));
     }
     bus.torque_off();
+}
+
+/// The bus thread's body when commands carry the epoch they were built in (see
+/// [`ServoBus::command_in`]), and on the world's bus when `ports` is given: each port the world
+/// announces there moves the bus to it (the latest wins). Otherwise as [`serve`].
+pub fn serve_tagged(
+    mut bus: ServoBus,
+    commands: Arc<ArrayQueue<(u32, Command)>>,
+    seen: Arc<ArrayQueue<Seen>>,
+    health: Arc<BusHealth>,
+    stop: Arc<AtomicBool>,
+    ports: Option<Arc<ArrayQueue<PortName>>>,
+) {
+    while !stop.load(Ordering::Relaxed) {
+        let started = Instant::now();
+        let mut port = None;
+        while let Some(p) = ports.as_ref().and_then(|q| q.pop()) {
+            port = Some(p);
+        }
+        if let Some(p) = port {
+            tracing::info!(port = p.as_str(), "servo bus: the world's servo port");
+            bus.switch_port(PathBuf::from(p.as_str()));
+        }
+        while let Some((epoch, c)) = commands.pop() {
+            bus.command_in(epoch, c);
+        }
+        let state = bus.cycle(&health);
+        let _ = seen.force_push(state);
+        std::thread::sleep(bus.period.saturating_sub(started.elapsed()));
+    }
+    bus.torque_off();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bica_hw::dynamixel::virtual_bus::{VirtualBus, VirtualBusConfig};
+
+    const PERIOD: Duration = Duration::from_millis(10);
+
+    fn robot(at: u16) -> VirtualBus {
+        VirtualBus::start(VirtualBusConfig {
+            positions: Some(vec![at; SERVO_COUNT]),
+            record: 100_000,
+            ..VirtualBusConfig::new((1..=18).collect(), 1_000_000)
+        })
+        .unwrap()
+    }
+
+    /// Cycles until every servo has answered (up to 30 s on a loaded box).
+    fn read_all(bus: &mut ServoBus, health: &BusHealth) -> Seen {
+        let until = Instant::now() + Duration::from_secs(30);
+        loop {
+            let s = bus.cycle(health);
+            if s.responded.iter().all(|&r| r == 1) {
+                return s;
+            }
+            assert!(Instant::now() < until, "not every servo answered: {s:?}");
+        }
+    }
+
+    fn hold(at: u16) -> Command {
+        Command {
+            goal: [at; SERVO_COUNT],
+            speed: [100; SERVO_COUNT],
+            torque_limit: [1023; SERVO_COUNT],
+            torque_on: true,
+            known: [true; SERVO_COUNT],
+        }
+    }
+
+    #[test]
+    fn the_worlds_bus_waits_for_a_port_and_each_new_one_is_a_new_robot() {
+        let health = BusHealth::default();
+        let mut bus = ServoBus::for_world(1_000_000, PERIOD);
+        // no port yet: nothing tried, nobody answers
+        let s = bus.cycle(&health);
+        assert_eq!((s.epoch, s.responded), (0, [0; SERVO_COUNT]));
+        assert_eq!(health.reopens.load(Ordering::Relaxed), 0);
+        let first = robot(300);
+        bus.switch_port(first.path().to_owned());
+        assert_eq!(bus.epoch(), 1);
+        let s = read_all(&mut bus, &health);
+        assert_eq!((s.epoch, s.position), (1, [300; SERVO_COUNT]));
+        // a command built before this robot was read is not taken; one built on it is
+        assert!(!bus.command_in(0, hold(512)));
+        bus.cycle(&health);
+        assert!(first.recording().writes.is_empty(), "nothing written");
+        assert!(bus.command_in(1, hold(300)));
+        bus.cycle(&health);
+        assert!(
+            first
+                .recording()
+                .writes
+                .iter()
+                .any(|w| w.goal() == Some(300))
+        );
+        // another port: a new epoch, nothing read there yet, the old command dropped
+        let second = robot(700);
+        bus.switch_port(second.path().to_owned());
+        let s = bus.cycle(&health);
+        assert_eq!(s.epoch, 2);
+        assert_eq!(s.position, [0; SERVO_COUNT], "no reading carried over");
+        let s = read_all(&mut bus, &health);
+        assert_eq!(s.position, [700; SERVO_COUNT]);
+        assert!(
+            second.recording().writes.is_empty(),
+            "the old robot's command went to the new one"
+        );
+        assert!(!bus.command_in(1, hold(300)));
+        // the world's port goes away: its robot is forgotten too
+        second.unplug();
+        let until = Instant::now() + Duration::from_secs(30);
+        while bus.epoch() == 2 {
+            bus.cycle(&health);
+            assert!(Instant::now() < until, "the lost port never noticed");
+        }
+        assert_eq!(bus.cycle(&health).responded, [0; SERVO_COUNT]);
+    }
+
+    #[test]
+    fn a_plain_port_that_goes_away_keeps_its_epoch() {
+        let health = BusHealth::default();
+        let v = robot(400);
+        let mut bus = ServoBus::new(BusConfig::new(v.path(), 1_000_000), PERIOD);
+        read_all(&mut bus, &health);
+        v.unplug();
+        let until = Instant::now() + Duration::from_secs(30);
+        while health.failures.load(Ordering::Relaxed) == 0 || bus.bus.is_some() {
+            bus.cycle(&health);
+            assert!(Instant::now() < until, "the lost port never noticed");
+        }
+        assert_eq!(bus.epoch(), 0);
+    }
 }
