@@ -8,6 +8,8 @@
 //!   burning CPU.
 //! - [`servos`]: the servo-bus benchmark behind `bica bench servos` (sync-write cycles and state
 //!   reads of 18 virtual AX-12A servos at 1 Mbps, against the wire's limit).
+//! - [`world`]: the limbic tick's execution time without and with the simulated world beside it
+//!   (`bica bench world`).
 //! - [`idle`]: idle-state residency of the CPUs during a run, and a per-CPU wake-up latency.
 //! - [`hgrm`]: HdrHistogram's percentile-distribution text format.
 //! - [`plot`]: the latency picture.
@@ -22,3 +24,4 @@ pub mod plot;
 pub mod probe;
 pub mod servos;
 pub mod ticks;
+pub mod world;

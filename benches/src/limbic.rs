@@ -181,7 +181,7 @@ pub fn run(config_file: Option<&Path>, args: &LimbicArgs) -> anyhow::Result<Limb
 
 /// The loop's settings: the daemon's, pinned to `cpu`, with the wake-up latency the options or
 /// else the configuration (`config_file`, or the embedded default) ask for.
-fn loop_config(
+pub(crate) fn loop_config(
     config_file: Option<&Path>,
     args: &LimbicArgs,
     cpu: usize,
@@ -252,7 +252,7 @@ fn hold_wake_latency(
 
 /// The limbic system's tick in the runtime's loop, a new answer every `every` ticks; returns
 /// the answers given and what of the real-time settings was in force.
-fn spawn_limbic_loop(
+pub(crate) fn spawn_limbic_loop(
     cfg: &DaemonConfig,
     mut system: LimbicSystem,
     every: u64,

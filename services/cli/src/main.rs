@@ -24,6 +24,7 @@ mod dxl_cmd;
 mod limbic_cmd;
 mod motor_cmd;
 mod neural_cmd;
+mod world_cmd;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -62,6 +63,11 @@ enum Command {
     Neural {
         #[command(subcommand)]
         command: neural_cmd::NeuralCommand,
+    },
+    /// The simulated world: pictures of what the robot's Kinect sees, or the world standalone.
+    World {
+        #[command(subcommand)]
+        command: world_cmd::WorldCommand,
     },
     /// Simulated hardware, standalone: a virtual AX-12A servo bus.
     Sim {
@@ -112,6 +118,9 @@ enum BenchCommand {
     /// Limbic deadline harness: the limbic system's tick in a 1 kHz SCHED_FIFO loop, fed a
     /// scripted session of answers, under the same load; execution-time and wake-up histograms.
     Limbic(bica_bench::limbic::LimbicArgs),
+    /// The limbic tick (1 kHz, SCHED_FIFO) in alternating segments without and with the
+    /// simulated world running beside it (`bica world run`), in one run.
+    World(bica_bench::world::WorldArgs),
     /// Servo-bus benchmark: sync-write cycles and full state reads of 18 virtual AX-12A servos
     /// at 1 Mbps on a pseudo-terminal, against the wire-time limit.
     Servos(bica_bench::servos::ServosArgs),
@@ -200,6 +209,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             motor_cmd::run(command)?;
             Ok(ExitCode::SUCCESS)
         }
+        Command::World { command } => {
+            let config = load_config(cli.config.as_deref())?;
+            world_cmd::run_world(&config, command)?;
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Sim { command } => {
             dxl_cmd::run_sim(command)?;
             Ok(ExitCode::SUCCESS)
@@ -225,6 +239,13 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             // the configuration is checked here; the load process reads it
             load_config(cli.config.as_deref())?;
             bica_bench::limbic::run(cli.config.as_deref(), &args)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench {
+            command: BenchCommand::World(args),
+        } => {
+            load_config(cli.config.as_deref())?;
+            bica_bench::world::run(cli.config.as_deref(), &args)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Bench {
