@@ -329,6 +329,11 @@ pub fn wait_until(what: &str, timeout: Duration, mut cond: impl FnMut() -> bool)
     }
 }
 
+/// Whether `name` is running in a supervisor status line.
+pub fn running(status: &serde_json::Value, name: &str) -> bool {
+    daemon_in(status, name).is_some_and(|d| d["state"] == "running")
+}
+
 /// The `daemons` array of a status event, as (name -> entry).
 pub fn daemon_in<'a>(status: &'a serde_json::Value, name: &str) -> Option<&'a serde_json::Value> {
     status["daemons"]

@@ -11,7 +11,7 @@ use bica_hw::dynamixel::ax12::registers as r;
 use bica_hw::dynamixel::virtual_bus::{Faults, VirtualBus, VirtualBusConfig};
 use bica_hw::dynamixel::virtual_servo::{SITTING, STANDING};
 use bica_shm_types::{ActionSelection, ServoStates};
-use bica_tests::{Proc, SOON, System, daemon_in, wait_until};
+use bica_tests::{Proc, SOON, System, daemon_in, running, wait_until};
 
 fn config(port: &str, extra_args: &str) -> String {
     config_with(port, 5000, 0, extra_args)
@@ -123,10 +123,6 @@ fn stop(mut sup: Proc, mut bus: Proc) {
     assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
     bus.signal(libc::SIGINT);
     bus.wait_exit(SOON);
-}
-
-fn running(status: &serde_json::Value, name: &str) -> bool {
-    daemon_in(status, name).is_some_and(|d| d["state"] == "running")
 }
 
 #[test]

@@ -8,7 +8,12 @@ use bica_shm_types::KinectFrame;
 use bica_tests::{SOON, System, alive, daemon_in, signal, wait_until};
 
 /// Status lines five times a second, so tests notice states quickly.
-const FAST: &str = "[supervisor]\nstatus_interval_ms = 200\n";
+/// Fast status lines, and the Kinect daemon's test pattern instead of the world: these tests are
+/// about supervision, and the test pattern is the lightest daemon there is.
+const FAST: &str = "[supervisor]\nstatus_interval_ms = 200\n\
+                    [daemons.kinect]\nenabled = true\n[daemons.world]\nenabled = false\n";
+/// The motor daemon on servos of its own (there is no world to give it a port).
+const VIRTUAL_MOTOR: &str = "[daemons.motor]\nargs = [\"--port\", \"virtual\"]\n";
 
 fn is(v: &serde_json::Value, event: &str, daemon: &str) -> bool {
     v["event"] == event && v["daemon"] == daemon
@@ -27,7 +32,7 @@ fn pid_of(v: &serde_json::Value) -> i32 {
 
 #[test]
 fn a_killed_daemon_is_restarted_within_a_second_and_its_shared_memory_cleaned() {
-    let sys = System::new("sigkill", FAST);
+    let sys = System::new("sigkill", &format!("{FAST}{VIRTUAL_MOTOR}"));
     let mut sup = sys.supervisor();
     let first = sup.wait_json("kinect started", SOON, |v| is(v, "started", "kinect"));
     sup.wait_json("kinect running", SOON, |v| running(v, &["kinect"]));
@@ -71,7 +76,7 @@ fn a_killed_daemon_is_restarted_within_a_second_and_its_shared_memory_cleaned() 
 
 #[test]
 fn a_hung_daemon_is_detected_and_restarted() {
-    let sys = System::new("hang", FAST);
+    let sys = System::new("hang", &format!("{FAST}{VIRTUAL_MOTOR}"));
     let mut sup = sys.supervisor();
     let first = sup.wait_json("kinect started", SOON, |v| is(v, "started", "kinect"));
     sup.wait_json("kinect running", SOON, |v| running(v, &["kinect"]));
@@ -97,7 +102,7 @@ fn sigterm_stops_every_daemon_in_reverse_start_order() {
     let sys = System::new(
         "order",
         &format!(
-            "{FAST}[daemons.perception]\nbinary = \"@FIXTURE@\"\nperiod_us = 10000\nafter = [\"kinect\"]\n\
+            "{FAST}{VIRTUAL_MOTOR}[daemons.perception]\nbinary = \"@FIXTURE@\"\nperiod_us = 10000\nafter = [\"kinect\"]\n\
              [daemons.limbic]\nbinary = \"@FIXTURE@\"\nperiod_us = 1000\nafter = [\"perception\"]\n"
         ),
     );
@@ -172,7 +177,7 @@ fn an_exhausted_restart_budget_stops_the_system_with_an_error() {
     let sys = System::new(
         "budget",
         &format!(
-            "{FAST}[supervisor.restart]\nmax_restarts = 2\nbackoff_initial_ms = 50\n\
+            "{FAST}{VIRTUAL_MOTOR}[supervisor.restart]\nmax_restarts = 2\nbackoff_initial_ms = 50\n\
              [daemons.flaky]\nbinary = \"@FIXTURE@\"\nperiod_us = 10000\nargs = [\"--exit-after-ms\", \"100\"]\n"
         ),
     );
@@ -250,7 +255,7 @@ fn a_misspelt_config_key_is_named_and_nothing_starts() {
 
 #[test]
 fn without_real_time_privileges_the_system_runs_and_says_so_once() {
-    let sys = System::new("noprivs", FAST);
+    let sys = System::new("noprivs", &format!("{FAST}{VIRTUAL_MOTOR}"));
     // Drop CAP_SYS_NICE and CAP_IPC_LOCK and set RLIMIT_RTPRIO to 0: what an ordinary user has.
     let mut cmd = Command::new("prlimit");
     cmd.args([
@@ -411,7 +416,7 @@ fn a_missing_daemon_binary_leaves_no_run_directory_behind() {
 #[test]
 fn other_users_can_neither_open_bica_files_nor_stop_node_creation() {
     // The whole default system: the limbic and motor daemons' listeners add event sockets.
-    let sys = System::private("otheruser", FAST);
+    let sys = System::private("otheruser", &format!("{FAST}{VIRTUAL_MOTOR}"));
     let mut sup = sys.supervisor();
     let kinect = sup.wait_json("kinect started", SOON, |v| is(v, "started", "kinect"));
     sup.wait_json("all running", SOON, |v| {
