@@ -1,22 +1,68 @@
 //! The world's per-period work allocates nothing once it runs: the physics side's step and
 //! view (what the daemon's real-time loop does), and the camera side's frame.
 
+use bica_motor::motion::Player;
+use bica_motor::mtn::MotionFile;
 use bica_shm_types::task::{Asker, Game, Gesture};
 use bica_shm_types::{KinectFrame, TaskRequest, WorldTruth};
 use bica_world::scene::Scene;
 use bica_world::world::{CameraSide, PhysicsSide, start_positions};
+use std::sync::Arc;
 
 #[global_allocator]
 static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
 
-/// Ignored: rapier3d 0.36 allocates about 17 times per step (inside `PhysicsPipeline::step`;
-/// bica's own code around it does not), so the world's physics loop runs SCHED_OTHER by default
-/// (`rt-config/default.toml`) until it does not. Run with `-- --ignored` to see the count.
+/// rapier3d and parry3d are the patched copies in `vendor/` (their published releases
+/// allocate in every step that follows a motor change, and on every moving box contact).
 #[test]
-#[ignore]
 fn the_physics_step_allocates_nothing_after_the_start() {
     let (step, _) = measure();
     assert_eq!(step, 0, "physics steps allocated {step} times in 3 s");
+}
+
+/// Moving, the contacts change every step: feet and seat slide on the floor, hands touch it.
+/// Once a first sit-down and stand-up have sized rapier's buffers, a second allocates nothing.
+#[test]
+fn sitting_down_and_standing_up_again_allocates_nothing() {
+    let text = include_str!("../../robot/bio_prm_humanoidtypea_en.mtn");
+    let file = Arc::new(MotionFile::parse("bio_prm_humanoidtypea_en.mtn", text).unwrap());
+    let scene = Scene::embedded();
+    let mut physics = PhysicsSide::new(&scene).unwrap();
+    physics.hold(&start_positions(&scene.robot.start_pose));
+    let cycle = |physics: &mut PhysicsSide| {
+        let mut allocated = 0;
+        for name in ["Sit down", "Stand up"] {
+            let page = file.page_named(name).unwrap().number;
+            let mut from = [512.0; bica_motor::mtn::SLOTS];
+            for (k, c) in physics.commands_mut().iter().enumerate() {
+                from[k + 1] = c.goal;
+            }
+            let mut player = Player::new(&file, page, from).unwrap();
+            let dt = f64::from(physics.dt_s());
+            // the page, then half a second holding its end
+            let mut after = 0.0;
+            while after < 0.5 {
+                let f = player.advance(dt);
+                for (k, c) in physics.commands_mut().iter_mut().enumerate() {
+                    c.goal = f.positions[k + 1];
+                }
+                allocated += bica_alloc_count::allocations(|| physics.step());
+                if f.done {
+                    after += dt;
+                }
+            }
+        }
+        allocated
+    };
+    let first = cycle(&mut physics);
+    eprintln!("the first sit-down and stand-up allocated {first} times");
+    let again = cycle(&mut physics);
+    let status = physics.body().status();
+    assert!(!status.fallen && status.falls == 0, "{status:?}");
+    assert_eq!(
+        again, 0,
+        "the second sit-down and stand-up allocated {again} times"
+    );
 }
 
 #[test]

@@ -363,10 +363,17 @@ impl Body {
             let (u, us) = self.units(k);
             let d = self.actuators[k].drive(cmd, u, us, dt);
             self.torque_on[k] = cmd.torque_on && cmd.goal.is_finite();
-            let sign = self.desc.joints[k].sign;
-            if let Some(joint) = self.world.impulse_joints.get_mut(self.joints[k], false) {
+            let (sign, on, handle) = (self.desc.joints[k].sign, self.torque_on[k], self.joints[k]);
+            // Through the child's attached joints, not `get_mut`: `get_mut` queues an island
+            // event per joint per step, a vector rapier drops and grows again every step. The
+            // motors never enable or disable a joint, so the islands need no refresh.
+            let child = self.links[self.desc.joints[k].child];
+            let drive = |_, _, h, joint: &mut ImpulseJoint| {
+                if h != handle {
+                    return;
+                }
                 let data = &mut joint.data;
-                if self.torque_on[k] {
+                if on {
                     data.set_motor(
                         JointAxis::AngX,
                         sign * d.target_rad as f32,
@@ -379,7 +386,10 @@ impl Body {
                     data.set_motor(JointAxis::AngX, 0.0, 0.0, 0.0, d.damping as f32);
                 }
                 data.set_motor_max_force(JointAxis::AngX, d.max_torque_nm as f32);
-            }
+            };
+            self.world
+                .impulse_joints
+                .map_attached_joints_mut(child, drive);
         }
         self.world.step();
         self.steps += 1;
