@@ -67,16 +67,17 @@ pub(crate) fn projector_index(q: f32, width: usize) -> i32 {
 /// hidden from the projector, given its 1/z along the row (`proj_inv_z`).
 #[inline]
 pub(crate) fn shadowed(proj_inv_z: &[f32], i0: i32, inv_z: f32) -> bool {
-    // outside the projector's view: it does not light this point
-    let Ok(i0) = usize::try_from(i0) else {
+    // outside the projector's view (i0 < 0): it does not light this point. Clamped indices
+    // and selects, no early return, so a row's loop has no data-dependent branch
+    let last = proj_inv_z.len().saturating_sub(1);
+    let i = (i0.max(0) as usize).min(last);
+    let (Some(&a), Some(&b)) = (proj_inv_z.get(i), proj_inv_z.get((i + 1).min(last))) else {
         return true;
     };
-    let i1 = (i0 + 1).min(proj_inv_z.len() - 1);
-    // the farther of the two bracketing projector pixels
-    match (proj_inv_z.get(i0), proj_inv_z.get(i1)) {
-        (Some(a), Some(b)) => a.min(*b) > (1.0 + SHADOW_TOLERANCE) * inv_z,
-        _ => true,
-    }
+    // the farther of the two bracketing projector pixels (1/z are never NaN)
+    let farther = if a < b { a } else { b };
+    let outside = usize::try_from(i0).map_or(true, |i0| i0 > last);
+    outside | (farther > (1.0 + SHADOW_TOLERANCE) * inv_z)
 }
 
 /// The (fractional) projector column whose centre sees the point at 1/z = `inv_z` behind

@@ -100,8 +100,8 @@ pub struct Renderer {
     verts: Vec<ClipVertex>,
     projector_verts: Vec<ClipVertex>,
     tris: Vec<Tri>,
-    /// Per triangle in `tris`: its world normal times 1/z, x y z.
-    normals: Vec<[Plane; 3]>,
+    /// Per triangle in `tris`: how its normal varies over it.
+    normals: Vec<TriNormal>,
     projector_tris: Vec<Tri>,
     shading: Vec<PrimShade>,
     /// Which triangles of `tris` / `projector_tris` reach each band.
@@ -277,8 +277,7 @@ impl Renderer {
                     verts,
                     |corners, index| {
                         camera_view.setup(corners, index, |tri, c| {
-                            let at = |k: usize| c.map(|v| v.n[k] / v.p.z.max(raster::NEAR_M * 0.5));
-                            normals.push([tri.plane(at(0)), tri.plane(at(1)), tri.plane(at(2))]);
+                            normals.push(TriNormal::new(&tri, &c));
                             tris.push(tri);
                         });
                     },
@@ -366,12 +365,32 @@ struct Resolve<'a> {
     noise: shade::NoiseOffsets,
     noise_tables: &'a shade::NoiseTables,
     pixels: usize,
-    amplitude: i32,
+    amplitude: i16,
     depth_scale: f32,
     srgb: &'a shade::SrgbTable,
     tris: &'a [Tri],
-    normals: &'a [[Plane; 3]],
+    normals: &'a [TriNormal],
     shading: &'a [PrimShade],
+}
+
+/// A triangle's world normal over its pixels.
+#[derive(Debug, Clone, Copy)]
+struct TriNormal {
+    /// The normal times 1/z, x y z (perspective-correct interpolation).
+    planes: [Plane; 3],
+    /// The normal of a flat face (its three corners' normals alike): one shade for all of it.
+    flat: Option<Vec3>,
+}
+
+impl TriNormal {
+    fn new(tri: &Tri, c: &[ClipVertex; 3]) -> Self {
+        let at = |k: usize| c.map(|v| v.n[k] / v.p.z.max(raster::NEAR_M * 0.5));
+        let flat = (c[0].n == c[1].n && c[1].n == c[2].n).then_some(c[0].n);
+        Self {
+            planes: tri.planes([at(0), at(1), at(2)]),
+            flat,
+        }
+    }
 }
 
 /// One row's intermediate values while it is resolved.
@@ -429,23 +448,39 @@ impl Resolve<'_> {
                 e += 1;
             }
             let run = c..e;
+            c = e;
             if id == u32::MAX {
+                let black = self.srgb.at(0);
                 labels[run.clone()].fill(background);
-                ir[run.clone()].fill(0);
-                ig[run.clone()].fill(0);
-                ib[run].fill(0);
+                ir[run.clone()].fill(black);
+                ig[run.clone()].fill(black);
+                ib[run].fill(black);
+                continue;
+            }
+            let t = &self.tris[id as usize];
+            let sh = &self.shading[t.prim as usize];
+            let normal = &self.normals[id as usize];
+            labels[run.clone()].fill(sh.label);
+            let (a, d) = (sh.ambient, sh.direct);
+            if let Some(n) = normal.flat {
+                // a flat face: the per-pixel normal is this one times 1/z, whose direction
+                // (all the shading uses) does not change over the face
+                let len = n.length();
+                let len = if len > 1e-12 { len } else { 1e-12 };
+                let cos = n.dot(l) / len;
+                let cos = if cos > 0.0 { cos } else { 0.0 };
+                let level = |a: f32, d: f32| self.srgb.at(SrgbTable::index(a + d * cos));
+                ir[run.clone()].fill(level(a.x, d.x));
+                ig[run.clone()].fill(level(a.y, d.y));
+                ib[run].fill(level(a.z, d.z));
             } else {
-                let t = &self.tris[id as usize];
-                let sh = &self.shading[t.prim as usize];
-                let [px, py, pz] = self.normals[id as usize];
-                labels[run.clone()].fill(sh.label);
+                let [px, py, pz] = normal.planes;
                 let dy = (y as i32 - t.row0) as f32;
-                let first = c as i32 - t.col0;
-                let (a, d) = (sh.ambient, sh.direct);
+                let first = run.start as i32 - t.col0;
                 let out = ir[run.clone()]
                     .iter_mut()
                     .zip(&mut ig[run.clone()])
-                    .zip(&mut ib[run]);
+                    .zip(&mut ib[run.clone()]);
                 for (k, ((r, g), b)) in out.enumerate() {
                     let dx = (first + k as i32) as f32;
                     let (nx, ny, nz) = (px.at(dx, dy), py.at(dx, dy), pz.at(dx, dy));
@@ -458,11 +493,16 @@ impl Resolve<'_> {
                     *g = SrgbTable::index(a.y + d.y * cos);
                     *b = SrgbTable::index(a.z + d.z * cos);
                 }
+                for v in ir[run.clone()].iter_mut() {
+                    *v = self.srgb.at(*v);
+                }
+                for v in ig[run.clone()].iter_mut() {
+                    *v = self.srgb.at(*v);
+                }
+                for v in ib[run].iter_mut() {
+                    *v = self.srgb.at(*v);
+                }
             }
-            c = e;
-        }
-        for v in s.level.iter_mut() {
-            *v = self.srgb.at(*v);
         }
         let at = y * w;
         for k in 0..3 {
@@ -500,9 +540,13 @@ impl Resolve<'_> {
             *q = depth::projector_index(depth::projector_position(fx, i, inv_z), pw);
         }
         for ((&q, dc), &inv_z) in s.column.iter().zip(depth.iter_mut()).zip(&s.inv_z) {
-            if *dc != NO_READING && depth::shadowed(proj_row, q, inv_z) {
-                *dc = NO_READING;
-            }
+            // no branch on the data: which pixels are shadowed follows the scene's edges, too
+            // irregular to predict
+            *dc = if depth::shadowed(proj_row, q, inv_z) {
+                NO_READING
+            } else {
+                *dc
+            };
         }
     }
 }

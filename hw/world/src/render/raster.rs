@@ -231,11 +231,20 @@ fn round(x: f32) -> f32 {
 impl Tri {
     /// The plane over this triangle's pixels through the values `a` at its corners.
     pub fn plane(&self, a: [f32; 3]) -> Plane {
+        self.basis().plane(a)
+    }
+
+    /// [`Self::plane`] of several attributes, sharing the work on the corners.
+    pub fn planes<const N: usize>(&self, a: [[f32; 3]; N]) -> [Plane; N] {
+        let basis = self.basis();
+        a.map(|a| basis.plane(a))
+    }
+
+    fn basis(&self) -> PlaneBasis {
         let px = |fixed: i32| fixed as f32 / SUB as f32;
-        attribute_plane(
+        PlaneBasis::new(
             self.x.map(px),
             self.y.map(px),
-            a,
             self.col0 as f32 + 0.5,
             self.row0 as f32 + 0.5,
         )
@@ -244,28 +253,59 @@ impl Tri {
 
 /// The plane through attribute values `a` at the (pixel-unit) corners `x`, `y`, expressed
 /// relative to the point (`ox`, `oy`).
+#[cfg(test)]
 pub(crate) fn attribute_plane(x: [f32; 3], y: [f32; 3], a: [f32; 3], ox: f32, oy: f32) -> Plane {
-    let (d1x, d1y) = (f64::from(x[1] - x[0]), f64::from(y[1] - y[0]));
-    let (d2x, d2y) = (f64::from(x[2] - x[0]), f64::from(y[2] - y[0]));
-    let det = d1x * d2y - d1y * d2x;
-    if det == 0.0 {
-        return Plane {
-            c: a[0],
-            ..Plane::default()
-        };
+    PlaneBasis::new(x, y, ox, oy).plane(a)
+}
+
+/// What the planes of one triangle's attributes share: its corners' offsets and determinant.
+struct PlaneBasis {
+    d1x: f64,
+    d1y: f64,
+    d2x: f64,
+    d2y: f64,
+    det: f64,
+    /// The origin's offset from corner 0.
+    ox: f64,
+    oy: f64,
+}
+
+impl PlaneBasis {
+    fn new(x: [f32; 3], y: [f32; 3], ox: f32, oy: f32) -> Self {
+        let (d1x, d1y) = (f64::from(x[1] - x[0]), f64::from(y[1] - y[0]));
+        let (d2x, d2y) = (f64::from(x[2] - x[0]), f64::from(y[2] - y[0]));
+        Self {
+            d1x,
+            d1y,
+            d2x,
+            d2y,
+            det: d1x * d2y - d1y * d2x,
+            ox: f64::from(ox) - f64::from(x[0]),
+            oy: f64::from(oy) - f64::from(y[0]),
+        }
     }
-    let (a0, da1, da2) = (
-        f64::from(a[0]),
-        f64::from(a[1] - a[0]),
-        f64::from(a[2] - a[0]),
-    );
-    let gx = (da1 * d2y - da2 * d1y) / det;
-    let gy = (da2 * d1x - da1 * d2x) / det;
-    let c = a0 + gx * (f64::from(ox) - f64::from(x[0])) + gy * (f64::from(oy) - f64::from(y[0]));
-    Plane {
-        c: c as f32,
-        gx: gx as f32,
-        gy: gy as f32,
+
+    #[inline]
+    fn plane(&self, a: [f32; 3]) -> Plane {
+        if self.det == 0.0 {
+            return Plane {
+                c: a[0],
+                ..Plane::default()
+            };
+        }
+        let (a0, da1, da2) = (
+            f64::from(a[0]),
+            f64::from(a[1] - a[0]),
+            f64::from(a[2] - a[0]),
+        );
+        let gx = (da1 * self.d2y - da2 * self.d1y) / self.det;
+        let gy = (da2 * self.d1x - da1 * self.d2x) / self.det;
+        let c = a0 + gx * self.ox + gy * self.oy;
+        Plane {
+            c: c as f32,
+            gx: gx as f32,
+            gy: gy as f32,
+        }
     }
 }
 

@@ -204,8 +204,11 @@ impl NoiseTables {
 /// The colour noise (1/256 level units, within +-amplitude levels) of two table entries, for
 /// `amplitude_q` from [`noise_amplitude_q`]: a triangular variate.
 #[inline]
-pub(crate) fn table_colour_noise(a: i8, b: i8, amplitude_q: i32) -> i32 {
-    (i32::from(a) + i32::from(b) + 1) * amplitude_q / 256
+pub(crate) fn table_colour_noise(a: i8, b: i8, amplitude_q: i16) -> i32 {
+    // 16-bit factors (the sum is within +-255): SSE2 multiplies those a vector at a time,
+    // 32-bit ones only two lanes at a time
+    let sum = i16::from(a) + i16::from(b) + 1;
+    i32::from(sum) * i32::from(amplitude_q) / 256
 }
 
 /// The depth noise (unit standard deviation, within +-2.45) of two table entries: the same
@@ -226,13 +229,14 @@ pub(crate) fn to_byte(level: i32) -> u8 {
 }
 
 /// The colour noise's amplitude (levels, held in 0..64) as [`table_colour_noise`] takes it.
-pub(crate) fn noise_amplitude_q(levels: f32) -> i32 {
+pub(crate) fn noise_amplitude_q(levels: f32) -> i16 {
     let l = if levels.is_finite() {
         levels.clamp(0.0, 64.0)
     } else {
         0.0
     };
-    (l * (LEVEL_ONE * 256) as f32 / 255.0) as i32
+    // at most 64 * 65536 / 255 = 16448: an i16
+    (l * (LEVEL_ONE * 256) as f32 / 255.0) as i16
 }
 
 /// A 64-bit mix (the finaliser of SplitMix64): consecutive inputs give unrelated outputs.
