@@ -26,7 +26,7 @@ mod tests;
 use crate::geometry::{Label, Lighting, Primitive};
 use bica_hw::camera::{Intrinsics, NO_READING};
 use glam::{Affine3A, Mat3A, Vec3, Vec3A};
-use raster::{ClipVertex, Plane, Tri, View};
+use raster::{ClipVertex, Plane, Tri, View, ViewVertex};
 use rayon::prelude::*;
 
 /// Rows of the image drawn by one parallel task.
@@ -96,9 +96,9 @@ pub struct Renderer {
     labels: Vec<u32>,
     /// The projector's 1/z, `projector_width` columns per row.
     projector_z: Vec<f32>,
-    /// One primitive's vertices in camera space, with world normals.
-    verts: Vec<ClipVertex>,
-    projector_verts: Vec<ClipVertex>,
+    /// One primitive's vertices in camera space, with world normals, as each view sees them.
+    verts: Vec<ViewVertex>,
+    projector_verts: Vec<ViewVertex>,
     tris: Vec<Tri>,
     /// Per triangle in `tris`: how its normal varies over it.
     normals: Vec<TriNormal>,
@@ -272,11 +272,11 @@ impl Renderer {
                     meshes,
                     prims,
                     &view,
-                    Vec3::ZERO,
+                    (Vec3::ZERO, true),
                     fx,
                     verts,
-                    |corners, index| {
-                        camera_view.setup(corners, index, |tri, c| {
+                    |verts, corners, index| {
+                        camera_view.setup_vertices(verts, corners, index, |tri, c| {
                             normals.push(TriNormal::new(&tri, &c));
                             tris.push(tri);
                         });
@@ -288,11 +288,13 @@ impl Renderer {
                     meshes,
                     prims,
                     &view,
-                    to_projector,
+                    (to_projector, false),
                     fx,
                     projector_verts,
-                    |corners, index| {
-                        projector_view.setup(corners, index, |tri, _| projector_tris.push(tri));
+                    |verts, corners, index| {
+                        projector_view.setup_vertices(verts, corners, index, |tri, _| {
+                            projector_tris.push(tri)
+                        });
                     },
                 )
             },
@@ -518,7 +520,27 @@ impl Resolve<'_> {
         }
         let (br, rest) = s.bytes.split_at(w);
         let (bg, bb) = rest.split_at(w);
-        for (p, ((&r, &g), &b)) in rgb.chunks_exact_mut(3).zip(br.iter().zip(bg).zip(bb)) {
+        // four pixels at a time as three words: fewer, wider stores than byte by byte
+        let (rgb4, rgb_rest) = rgb.split_at_mut(w / 4 * 12);
+        let planes4 = br
+            .chunks_exact(4)
+            .zip(bg.chunks_exact(4))
+            .zip(bb.chunks_exact(4));
+        for (p, ((r, g), b)) in rgb4.chunks_exact_mut(12).zip(planes4) {
+            let words = [
+                [r[0], g[0], b[0], r[1]],
+                [g[1], b[1], r[2], g[2]],
+                [b[2], r[3], g[3], b[3]],
+            ];
+            for (out, word) in p.chunks_exact_mut(4).zip(words) {
+                out.copy_from_slice(&u32::from_le_bytes(word).to_le_bytes());
+            }
+        }
+        let tail = w / 4 * 4;
+        for (p, ((&r, &g), &b)) in rgb_rest
+            .chunks_exact_mut(3)
+            .zip(br[tail..].iter().zip(&bg[tail..]).zip(&bb[tail..]))
+        {
             p.copy_from_slice(&[r, g, b]);
         }
         let (fx, scale, pw) = (self.fx, self.depth_scale, proj_row.len());
@@ -642,15 +664,16 @@ fn depth_pass(
 }
 
 /// Places every primitive's unit mesh, moves it into the camera's frame and then by `-shift`
-/// (the projector's place), and hands each triangle to `each` with its primitive's index.
+/// (the projector's place), and hands each triangle to `each` with its primitive's index and
+/// the primitive's vertices (world normals if `with_normals`, else zero).
 fn place_all(
     meshes: &mesh::Meshes,
     prims: &[Primitive],
     view: &Affine3A,
-    shift: Vec3,
+    (shift, with_normals): (Vec3, bool),
     fx: f32,
-    verts: &mut Vec<ClipVertex>,
-    mut each: impl FnMut([ClipVertex; 3], u32),
+    verts: &mut Vec<ViewVertex>,
+    mut each: impl FnMut(&mut [ViewVertex], [u16; 3], u32),
 ) {
     for (index, prim) in prims.iter().enumerate() {
         let Some(placed) = meshes.place(&prim.shape) else {
@@ -669,13 +692,18 @@ fn place_all(
         verts.clear();
         for v in &placed.mesh.verts {
             let local = v.pos * placed.scale + placed.shift * v.shift;
-            verts.push(ClipVertex {
+            let n = if with_normals {
+                Vec3::from(turn * Vec3A::from(v.normal * inv_scale)).normalize_or_zero()
+            } else {
+                Vec3::ZERO
+            };
+            verts.push(ViewVertex::new(ClipVertex {
                 p: model.transform_point3(local) - shift,
-                n: Vec3::from(turn * Vec3A::from(v.normal * inv_scale)).normalize_or_zero(),
-            });
+                n,
+            }));
         }
         for t in &placed.mesh.tris {
-            each(t.map(|i| verts[usize::from(i)]), index as u32);
+            each(verts, *t, index as u32);
         }
     }
 }

@@ -54,6 +54,32 @@ pub(crate) struct Tri {
     pub prim: u32,
 }
 
+/// A vertex with what a view makes of it ([`View::vertex`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct ViewVertex {
+    pub v: ClipVertex,
+    /// Whether the fields below are worked out yet.
+    ready: bool,
+    /// Bit k: outside clip plane k (a distance that is not a number counts as outside).
+    outside: u8,
+    /// Whether every clip distance is finite.
+    finite: bool,
+    /// Snapped image position and 1/z (meaningful only when inside every plane).
+    sx: i32,
+    sy: i32,
+    iz: f32,
+}
+
+impl ViewVertex {
+    /// A vertex not yet seen by a view.
+    pub fn new(v: ClipVertex) -> Self {
+        Self {
+            v,
+            ..Self::default()
+        }
+    }
+}
+
 /// One camera: the pinhole it projects through and the planes it clips against.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct View {
@@ -101,37 +127,84 @@ impl View {
         }
     }
 
+    /// A vertex's clip tests and projection, worked out once for every triangle sharing it.
+    pub fn vertex(&self, v: ClipVertex) -> ViewVertex {
+        let (mut outside, mut finite) = (0u8, true);
+        for (k, (n, d)) in self.planes.iter().enumerate() {
+            let dist = n.dot(v.p) + d;
+            // NaN is outside too (and not finite)
+            outside |= u8::from(!(dist >= 0.0)) << k;
+            finite &= dist.is_finite();
+        }
+        let (sx, sy, iz) = self.project(v.p);
+        ViewVertex {
+            v,
+            ready: true,
+            outside,
+            finite,
+            sx,
+            sy,
+            iz,
+        }
+    }
+
+    /// A camera-space point's snapped image position (1/16 pixel) and 1/z.
+    #[inline]
+    fn project(&self, p: Vec3) -> (i32, i32, f32) {
+        // keep snapped coordinates inside the guard band (clipping leaves them there up to
+        // rounding), so the integer arithmetic below has known bounds
+        let lim_x = (self.width as f32 + 2.0 * GUARD) * SUB as f32;
+        let lim_y = (self.height as f32 + 2.0 * GUARD) * SUB as f32;
+        let z = p.z.max(NEAR_M * 0.5);
+        let iz = 1.0 / z;
+        let u = self.cx - self.fx * p.x * iz;
+        let v = self.cy - self.fy * p.y * iz;
+        let sx = round(u * SUB as f32).clamp(-lim_x, lim_x) as i32;
+        let sy = round(v * SUB as f32).clamp(-lim_y, lim_y) as i32;
+        (sx, sy, iz)
+    }
+
     /// Clips, projects and culls one triangle (counter-clockwise seen from outside its solid),
     /// handing each visible piece to `emit` with the clipped vertices behind its corners.
-    pub fn setup(
+    #[cfg(test)]
+    pub fn setup(&self, tri: [ClipVertex; 3], prim: u32, emit: impl FnMut(Tri, [ClipVertex; 3])) {
+        let mut verts = tri.map(ViewVertex::new);
+        self.setup_vertices(&mut verts, [0, 1, 2], prim, emit);
+    }
+
+    /// [`Self::setup`] of the triangle `corners` of `verts`, each vertex clip-tested and
+    /// projected ([`Self::vertex`]) the first time a triangle facing the eye uses it.
+    pub fn setup_vertices(
         &self,
-        tri: [ClipVertex; 3],
+        verts: &mut [ViewVertex],
+        corners: [u16; 3],
         prim: u32,
         mut emit: impl FnMut(Tri, [ClipVertex; 3]),
     ) {
+        let corners = corners.map(usize::from);
+        let tri = corners.map(|i| verts[i].v);
         // a triangle whose plane faces away from the eye (at the origin) is culled before any
         // clipping or projection: about half of every closed mesh. Only clear cases (by a
         // relative margin); edge-on ones are left to the exact test on the snapped corners.
         let (p0, p1, p2) = (tri[0].p, tri[1].p, tri[2].p);
         let normal = (p1 - p0).cross(p2 - p0);
-        if normal.dot(p0) > 1e-3 * normal.length() * p0.length() {
+        let facing = normal.dot(p0);
+        // facing the eye (the sign alone) needs no lengths
+        if facing > 0.0 && facing > 1e-3 * normal.length() * p0.length() {
             return;
         }
-        let mut dist = [[0.0f32; 3]; 5];
-        let mut clipped = false;
-        for (k, (n, d)) in self.planes.iter().enumerate() {
-            for i in 0..3 {
-                dist[k][i] = n.dot(tri[i].p) + d;
+        for &i in &corners {
+            if !verts[i].ready {
+                verts[i] = self.vertex(verts[i].v);
             }
-            let inside = dist[k].iter().filter(|&&v| v >= 0.0).count();
-            if inside == 0 {
-                return;
-            }
-            clipped |= inside < 3;
         }
-        if !dist.iter().flatten().all(|v| v.is_finite()) {
+        let corners = corners.map(|i| verts[i]);
+        // wholly outside one plane, or not a number somewhere: nothing to draw
+        let [a, b, c] = corners;
+        if a.outside & b.outside & c.outside != 0 || !(a.finite && b.finite && c.finite) {
             return;
         }
+        let clipped = (a.outside | b.outside | c.outside) != 0;
         let mut poly = [ClipVertex::default(); 9];
         let mut count = 3;
         poly[..3].copy_from_slice(&tri);
@@ -166,18 +239,14 @@ impl View {
         let mut sx = [0i32; 9];
         let mut sy = [0i32; 9];
         let mut iz = [0.0f32; 9];
-        // keep snapped coordinates inside the guard band (clipping leaves them there up to
-        // rounding), so the integer arithmetic below has known bounds
-        let lim_x = (self.width as f32 + 2.0 * GUARD) * SUB as f32;
-        let lim_y = (self.height as f32 + 2.0 * GUARD) * SUB as f32;
-        for i in 0..count {
-            let p = poly[i].p;
-            let z = p.z.max(NEAR_M * 0.5);
-            iz[i] = 1.0 / z;
-            let u = self.cx - self.fx * p.x * iz[i];
-            let v = self.cy - self.fy * p.y * iz[i];
-            sx[i] = round(u * SUB as f32).clamp(-lim_x, lim_x) as i32;
-            sy[i] = round(v * SUB as f32).clamp(-lim_y, lim_y) as i32;
+        if clipped {
+            for i in 0..count {
+                (sx[i], sy[i], iz[i]) = self.project(poly[i].p);
+            }
+        } else {
+            for (i, c) in corners.iter().enumerate() {
+                (sx[i], sy[i], iz[i]) = (c.sx, c.sy, c.iz);
+            }
         }
         for k in 1..count - 1 {
             // front faces are clockwise in image coordinates (v grows downward): swap two
