@@ -133,7 +133,8 @@ impl View {
         for (k, (n, d)) in self.planes.iter().enumerate() {
             let dist = n.dot(v.p) + d;
             // NaN is outside too (and not finite)
-            outside |= u8::from(!(dist >= 0.0)) << k;
+            let inside = dist >= 0.0;
+            outside |= u8::from(!inside) << k;
             finite &= dist.is_finite();
         }
         let (sx, sy, iz) = self.project(v.p);
