@@ -26,7 +26,7 @@ mod tests;
 use crate::geometry::{Label, Lighting, Primitive};
 use bica_hw::camera::{Intrinsics, NO_READING};
 use glam::{Affine3A, Mat3A, Vec3, Vec3A};
-use raster::{ClipVertex, Plane, Tri, View};
+use raster::{ClipVertex, Plane, Tri, View, ViewVertex};
 use rayon::prelude::*;
 
 /// Rows of the image drawn by one parallel task.
@@ -96,12 +96,12 @@ pub struct Renderer {
     labels: Vec<u32>,
     /// The projector's 1/z, `projector_width` columns per row.
     projector_z: Vec<f32>,
-    /// One primitive's vertices in camera space, with world normals.
-    verts: Vec<ClipVertex>,
-    projector_verts: Vec<ClipVertex>,
+    /// One primitive's vertices in camera space, with world normals, as each view sees them.
+    verts: Vec<ViewVertex>,
+    projector_verts: Vec<ViewVertex>,
     tris: Vec<Tri>,
-    /// Per triangle in `tris`: its world normal times 1/z, x y z.
-    normals: Vec<[Plane; 3]>,
+    /// Per triangle in `tris`: how its normal varies over it.
+    normals: Vec<TriNormal>,
     projector_tris: Vec<Tri>,
     shading: Vec<PrimShade>,
     /// Which triangles of `tris` / `projector_tris` reach each band.
@@ -272,13 +272,12 @@ impl Renderer {
                     meshes,
                     prims,
                     &view,
-                    Vec3::ZERO,
+                    (Vec3::ZERO, true),
                     fx,
                     verts,
-                    |corners, index| {
-                        camera_view.setup(corners, index, |tri, c| {
-                            let at = |k: usize| c.map(|v| v.n[k] / v.p.z.max(raster::NEAR_M * 0.5));
-                            normals.push([tri.plane(at(0)), tri.plane(at(1)), tri.plane(at(2))]);
+                    |verts, corners, index| {
+                        camera_view.setup_vertices(verts, corners, index, |tri, c| {
+                            normals.push(TriNormal::new(&tri, &c));
                             tris.push(tri);
                         });
                     },
@@ -289,11 +288,13 @@ impl Renderer {
                     meshes,
                     prims,
                     &view,
-                    to_projector,
+                    (to_projector, false),
                     fx,
                     projector_verts,
-                    |corners, index| {
-                        projector_view.setup(corners, index, |tri, _| projector_tris.push(tri));
+                    |verts, corners, index| {
+                        projector_view.setup_vertices(verts, corners, index, |tri, _| {
+                            projector_tris.push(tri)
+                        });
                     },
                 )
             },
@@ -366,12 +367,32 @@ struct Resolve<'a> {
     noise: shade::NoiseOffsets,
     noise_tables: &'a shade::NoiseTables,
     pixels: usize,
-    amplitude: i32,
+    amplitude: i16,
     depth_scale: f32,
     srgb: &'a shade::SrgbTable,
     tris: &'a [Tri],
-    normals: &'a [[Plane; 3]],
+    normals: &'a [TriNormal],
     shading: &'a [PrimShade],
+}
+
+/// A triangle's world normal over its pixels.
+#[derive(Debug, Clone, Copy)]
+struct TriNormal {
+    /// The normal times 1/z, x y z (perspective-correct interpolation).
+    planes: [Plane; 3],
+    /// The normal of a flat face (its three corners' normals alike): one shade for all of it.
+    flat: Option<Vec3>,
+}
+
+impl TriNormal {
+    fn new(tri: &Tri, c: &[ClipVertex; 3]) -> Self {
+        let at = |k: usize| c.map(|v| v.n[k] / v.p.z.max(raster::NEAR_M * 0.5));
+        let flat = (c[0].n == c[1].n && c[1].n == c[2].n).then_some(c[0].n);
+        Self {
+            planes: tri.planes([at(0), at(1), at(2)]),
+            flat,
+        }
+    }
 }
 
 /// One row's intermediate values while it is resolved.
@@ -429,23 +450,39 @@ impl Resolve<'_> {
                 e += 1;
             }
             let run = c..e;
+            c = e;
             if id == u32::MAX {
+                let black = self.srgb.at(0);
                 labels[run.clone()].fill(background);
-                ir[run.clone()].fill(0);
-                ig[run.clone()].fill(0);
-                ib[run].fill(0);
+                ir[run.clone()].fill(black);
+                ig[run.clone()].fill(black);
+                ib[run].fill(black);
+                continue;
+            }
+            let t = &self.tris[id as usize];
+            let sh = &self.shading[t.prim as usize];
+            let normal = &self.normals[id as usize];
+            labels[run.clone()].fill(sh.label);
+            let (a, d) = (sh.ambient, sh.direct);
+            if let Some(n) = normal.flat {
+                // a flat face: the per-pixel normal is this one times 1/z, whose direction
+                // (all the shading uses) does not change over the face
+                let len = n.length();
+                let len = if len > 1e-12 { len } else { 1e-12 };
+                let cos = n.dot(l) / len;
+                let cos = if cos > 0.0 { cos } else { 0.0 };
+                let level = |a: f32, d: f32| self.srgb.at(SrgbTable::index(a + d * cos));
+                ir[run.clone()].fill(level(a.x, d.x));
+                ig[run.clone()].fill(level(a.y, d.y));
+                ib[run].fill(level(a.z, d.z));
             } else {
-                let t = &self.tris[id as usize];
-                let sh = &self.shading[t.prim as usize];
-                let [px, py, pz] = self.normals[id as usize];
-                labels[run.clone()].fill(sh.label);
+                let [px, py, pz] = normal.planes;
                 let dy = (y as i32 - t.row0) as f32;
-                let first = c as i32 - t.col0;
-                let (a, d) = (sh.ambient, sh.direct);
+                let first = run.start as i32 - t.col0;
                 let out = ir[run.clone()]
                     .iter_mut()
                     .zip(&mut ig[run.clone()])
-                    .zip(&mut ib[run]);
+                    .zip(&mut ib[run.clone()]);
                 for (k, ((r, g), b)) in out.enumerate() {
                     let dx = (first + k as i32) as f32;
                     let (nx, ny, nz) = (px.at(dx, dy), py.at(dx, dy), pz.at(dx, dy));
@@ -458,11 +495,16 @@ impl Resolve<'_> {
                     *g = SrgbTable::index(a.y + d.y * cos);
                     *b = SrgbTable::index(a.z + d.z * cos);
                 }
+                for v in ir[run.clone()].iter_mut() {
+                    *v = self.srgb.at(*v);
+                }
+                for v in ig[run.clone()].iter_mut() {
+                    *v = self.srgb.at(*v);
+                }
+                for v in ib[run].iter_mut() {
+                    *v = self.srgb.at(*v);
+                }
             }
-            c = e;
-        }
-        for v in s.level.iter_mut() {
-            *v = self.srgb.at(*v);
         }
         let at = y * w;
         for k in 0..3 {
@@ -478,7 +520,27 @@ impl Resolve<'_> {
         }
         let (br, rest) = s.bytes.split_at(w);
         let (bg, bb) = rest.split_at(w);
-        for (p, ((&r, &g), &b)) in rgb.chunks_exact_mut(3).zip(br.iter().zip(bg).zip(bb)) {
+        // four pixels at a time as three words: fewer, wider stores than byte by byte
+        let (rgb4, rgb_rest) = rgb.split_at_mut(w / 4 * 12);
+        let planes4 = br
+            .chunks_exact(4)
+            .zip(bg.chunks_exact(4))
+            .zip(bb.chunks_exact(4));
+        for (p, ((r, g), b)) in rgb4.chunks_exact_mut(12).zip(planes4) {
+            let words = [
+                [r[0], g[0], b[0], r[1]],
+                [g[1], b[1], r[2], g[2]],
+                [b[2], r[3], g[3], b[3]],
+            ];
+            for (out, word) in p.chunks_exact_mut(4).zip(words) {
+                out.copy_from_slice(&u32::from_le_bytes(word).to_le_bytes());
+            }
+        }
+        let tail = w / 4 * 4;
+        for (p, ((&r, &g), &b)) in rgb_rest
+            .chunks_exact_mut(3)
+            .zip(br[tail..].iter().zip(&bg[tail..]).zip(&bb[tail..]))
+        {
             p.copy_from_slice(&[r, g, b]);
         }
         let (fx, scale, pw) = (self.fx, self.depth_scale, proj_row.len());
@@ -500,9 +562,13 @@ impl Resolve<'_> {
             *q = depth::projector_index(depth::projector_position(fx, i, inv_z), pw);
         }
         for ((&q, dc), &inv_z) in s.column.iter().zip(depth.iter_mut()).zip(&s.inv_z) {
-            if *dc != NO_READING && depth::shadowed(proj_row, q, inv_z) {
-                *dc = NO_READING;
-            }
+            // no branch on the data: which pixels are shadowed follows the scene's edges, too
+            // irregular to predict
+            *dc = if depth::shadowed(proj_row, q, inv_z) {
+                NO_READING
+            } else {
+                *dc
+            };
         }
     }
 }
@@ -598,15 +664,16 @@ fn depth_pass(
 }
 
 /// Places every primitive's unit mesh, moves it into the camera's frame and then by `-shift`
-/// (the projector's place), and hands each triangle to `each` with its primitive's index.
+/// (the projector's place), and hands each triangle to `each` with its primitive's index and
+/// the primitive's vertices (world normals if `with_normals`, else zero).
 fn place_all(
     meshes: &mesh::Meshes,
     prims: &[Primitive],
     view: &Affine3A,
-    shift: Vec3,
+    (shift, with_normals): (Vec3, bool),
     fx: f32,
-    verts: &mut Vec<ClipVertex>,
-    mut each: impl FnMut([ClipVertex; 3], u32),
+    verts: &mut Vec<ViewVertex>,
+    mut each: impl FnMut(&mut [ViewVertex], [u16; 3], u32),
 ) {
     for (index, prim) in prims.iter().enumerate() {
         let Some(placed) = meshes.place(&prim.shape) else {
@@ -625,13 +692,18 @@ fn place_all(
         verts.clear();
         for v in &placed.mesh.verts {
             let local = v.pos * placed.scale + placed.shift * v.shift;
-            verts.push(ClipVertex {
+            let n = if with_normals {
+                Vec3::from(turn * Vec3A::from(v.normal * inv_scale)).normalize_or_zero()
+            } else {
+                Vec3::ZERO
+            };
+            verts.push(ViewVertex::new(ClipVertex {
                 p: model.transform_point3(local) - shift,
-                n: Vec3::from(turn * Vec3A::from(v.normal * inv_scale)).normalize_or_zero(),
-            });
+                n,
+            }));
         }
         for t in &placed.mesh.tris {
-            each(t.map(|i| verts[usize::from(i)]), index as u32);
+            each(verts, *t, index as u32);
         }
     }
 }
