@@ -362,14 +362,13 @@ impl CameraSide {
         truth.sim_time_ns = (t_s * 1e9) as u64;
         truth.seed = self.scene.seed;
         truth.object_count = self.scene.objects.len().min(MAX_TRUTH_OBJECTS) as u32;
-        // every block's visible pixels in one pass over the label image
-        let mut visible = [0u32; MAX_TRUTH_OBJECTS];
+        // every block's visible pixels in one branch-free pass over the label image (0.4 ms
+        // with `Label::unpack` per pixel); the last slot takes the indices past the truth's
+        let object = Label::Object(0).pack();
+        let mut visible = [0u32; MAX_TRUTH_OBJECTS + 1];
         for &l in labels {
-            if let Label::Object(i) = Label::unpack(l)
-                && let Some(v) = visible.get_mut(usize::from(i))
-            {
-                *v += 1;
-            }
+            let slot = (((l >> 16) & 0xff) as usize).min(MAX_TRUTH_OBJECTS);
+            visible[slot] += u32::from(l & 0xff00_0000 == object);
         }
         for (i, (o, t)) in self
             .scene
