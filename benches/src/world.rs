@@ -7,7 +7,7 @@
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, ChildStdout, Command, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -62,6 +62,39 @@ pub struct WorldReport {
     pub exec_p99_ratio: f64,
     pub deadline_misses_without: u64,
     pub deadline_misses_with: u64,
+    /// The world's camera frames (render, skeletons, audio; wall clock, 2 render threads by
+    /// default), as `bica world run` reports them at its end: one entry per segment with the
+    /// world, beside the limbic loop.
+    pub render_segments: Vec<RenderFigures>,
+    /// The worst segment's p99, ms.
+    pub render_p99_ms: f64,
+}
+
+/// One world run's camera frame times.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct RenderFigures {
+    pub frames: u64,
+    pub p50_ms: f64,
+    pub p99_ms: f64,
+    pub max_ms: f64,
+}
+
+impl RenderFigures {
+    /// Reads `bica world run`'s line "render: N frames timed (...), p50 X ms, p99 Y ms, max Z ms".
+    fn parse(line: &str) -> Option<Self> {
+        let rest = line.trim().strip_prefix("render: ")?;
+        let frames = rest.split_whitespace().next()?.parse().ok()?;
+        let after = |key: &str| -> Option<f64> {
+            let at = rest.find(key)? + key.len();
+            rest[at..].split_whitespace().next()?.parse().ok()
+        };
+        Some(Self {
+            frames,
+            p50_ms: after("p50 ")?,
+            p99_ms: after("p99 ")?,
+            max_ms: after("max ")?,
+        })
+    }
 }
 
 /// Settling time after the world starts or stops, not counted.
@@ -117,6 +150,7 @@ pub fn run(config_file: Option<&std::path::Path>, args: &WorldArgs) -> anyhow::R
     let looped = spawn_limbic_loop(&loop_cfg, system, 400, &stop, stats_tx)?;
     let segment = Duration::from_secs_f64(args.seconds / f64::from(args.segments));
     let (mut without, mut with) = (TickStats::new(), TickStats::new());
+    let mut render_segments = Vec::new();
     let mut result = Ok(());
     for k in 0..args.segments {
         let world_on = k % 2 == 1;
@@ -145,8 +179,16 @@ pub fn run(config_file: Option<&std::path::Path>, args: &WorldArgs) -> anyhow::R
                 }
             );
         }
-        if let Some(mut c) = world {
-            stop_world(&mut c);
+        if let Some(w) = world {
+            match stop_world(w) {
+                Some(r) => render_segments.push(r),
+                None => {
+                    result = Err(anyhow!(
+                        "`bica world run` ended without reporting its frame times"
+                    ));
+                    break;
+                }
+            }
         }
     }
     stop.store(true, Ordering::Relaxed);
@@ -168,6 +210,8 @@ pub fn run(config_file: Option<&std::path::Path>, args: &WorldArgs) -> anyhow::R
         wake_with: Figures::of(&with.wake),
         deadline_misses_without: without.misses,
         deadline_misses_with: with.misses,
+        render_p99_ms: render_segments.iter().map(|r| r.p99_ms).fold(0.0, f64::max),
+        render_segments,
     };
     let path = args.out.join("report.json");
     // a private file in a private directory, never written through a link
@@ -211,13 +255,30 @@ pub fn run(config_file: Option<&std::path::Path>, args: &WorldArgs) -> anyhow::R
             "  exec p99 with / without: {:.2}",
             report.exec_p99_ratio
         )?;
+        for (k, r) in report.render_segments.iter().enumerate() {
+            writeln!(
+                out,
+                "  world camera frame, segment {}: {} frames, p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms",
+                2 * k + 2,
+                r.frames,
+                r.p50_ms,
+                r.p99_ms,
+                r.max_ms
+            )?;
+        }
         writeln!(out, "  report: {}", path.display())?;
     }
     Ok(report)
 }
 
+/// A running `bica world run`, and its stdout after the first line.
+struct World {
+    child: Child,
+    stdout: BufReader<ChildStdout>,
+}
+
 /// Starts `bica world run` and waits until it prints its servo port (it is up).
-fn start_world(config: &std::path::Path) -> anyhow::Result<Child> {
+fn start_world(config: &std::path::Path) -> anyhow::Result<World> {
     let exe = std::env::current_exe().context("locating the bica binary")?;
     let mut child = Command::new(exe)
         .arg("--config")
@@ -229,12 +290,16 @@ fn start_world(config: &std::path::Path) -> anyhow::Result<Child> {
         .spawn()
         .context("starting `bica world run`")?;
     let stdout = child.stdout.take().context("the world's stdout")?;
+    let mut world = World {
+        child,
+        stdout: BufReader::new(stdout),
+    };
     let mut line = String::new();
-    let read = BufReader::new(stdout).read_line(&mut line);
+    let read = world.stdout.read_line(&mut line);
     match read {
-        Ok(n) if n > 0 && line.starts_with('/') => Ok(child),
+        Ok(n) if n > 0 && line.starts_with('/') => Ok(world),
         _ => {
-            stop_world(&mut child);
+            stop_world(world);
             Err(anyhow!(
                 "`bica world run` did not start (it printed {line:?})"
             ))
@@ -242,17 +307,34 @@ fn start_world(config: &std::path::Path) -> anyhow::Result<Child> {
     }
 }
 
-fn stop_world(child: &mut Child) {
-    let _ = bica_os::process::kill(child.id() as i32, bica_os::process::SIGTERM);
+/// Stops the world (SIGTERM, then SIGKILL after 5 s) and reads its frame times from the rest
+/// of its stdout.
+fn stop_world(mut world: World) -> Option<RenderFigures> {
+    let _ = bica_os::process::kill(world.child.id() as i32, bica_os::process::SIGTERM);
+    // the reader ends when the world closes its stdout, that is when it exits
+    let reader = std::thread::spawn(move || {
+        let mut found = None;
+        for line in world.stdout.lines().map_while(Result::ok) {
+            if let Some(r) = RenderFigures::parse(&line) {
+                found = Some(r);
+            }
+        }
+        found
+    });
     let until = Instant::now() + Duration::from_secs(5);
+    let mut exited = false;
     while Instant::now() < until {
-        if let Ok(Some(_)) = child.try_wait() {
-            return;
+        if let Ok(Some(_)) = world.child.try_wait() {
+            exited = true;
+            break;
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let _ = child.kill();
-    let _ = child.wait();
+    if !exited {
+        let _ = world.child.kill();
+        let _ = world.child.wait();
+    }
+    reader.join().ok().flatten()
 }
 
 fn discard(rx: &StatsReceiver, d: Duration) {
@@ -267,4 +349,32 @@ fn fold_for(rx: &StatsReceiver, into: &mut TickStats, d: Duration) {
         rx.drain_into(into);
     }
     rx.drain_into(into);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_worlds_frame_time_line_is_read_and_anything_else_is_not() {
+        let r = RenderFigures::parse(
+            "render: 291 frames timed (after the first 10), p50 5.18 ms, p99 6.31 ms, max 7.42 ms\n",
+        );
+        assert_eq!(
+            r,
+            Some(RenderFigures {
+                frames: 291,
+                p50_ms: 5.18,
+                p99_ms: 6.31,
+                max_ms: 7.42
+            })
+        );
+        for bad in [
+            "/dev/pts/3",
+            "render: many frames, p50 5 ms, p99 6 ms, max 7 ms",
+            "render: 3 frames timed, p50 5.1 ms, max 7 ms",
+        ] {
+            assert_eq!(RenderFigures::parse(bad), None, "{bad}");
+        }
+    }
 }

@@ -33,7 +33,8 @@ pub enum WorldCommand {
         out: PathBuf,
     },
     /// Run the world standalone until Ctrl-C: prints its servo port (for `bica motor` or
-    /// `bica dxl`), publishes its Kinect frames, and a status line every few seconds on stderr.
+    /// `bica dxl`), publishes its Kinect frames, and a status line every few seconds on stderr;
+    /// at the end prints how long its camera frames took (p50, p99, max).
     Run {
         #[command(flatten)]
         options: Options,
@@ -202,6 +203,10 @@ fn run(
             next_status = now + (status_every_s * 1e9) as u64;
             eprintln!("{}", task.status_line());
         }
+    }
+    // the camera's frame times, on stdout after the port: `bica bench world` reads them
+    if let Some(times) = task.finish() {
+        outln!("{}", times.summary_line())?;
     }
     Ok(())
 }

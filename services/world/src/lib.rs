@@ -45,6 +45,36 @@ pub const IDS: [u8; SERVOS] = [
 pub const BAUD: u32 = 1_000_000;
 /// Camera frames between two status frames (about 3 a second).
 const STATUS_EVERY: u64 = 10;
+/// The first frames, not timed: they size the renderer's buffers and wake its pool.
+const UNTIMED_FRAMES: u64 = 10;
+
+/// How long the camera thread took to make each frame (render, skeletons, audio), wall clock,
+/// after the first [`UNTIMED_FRAMES`].
+pub struct RenderTimes {
+    /// Microseconds; 1 us to 10 s, 3 significant digits (fixed memory, no allocation per frame).
+    pub us: hdrhistogram::Histogram<u64>,
+}
+
+impl RenderTimes {
+    fn new() -> Self {
+        Self {
+            us: hdrhistogram::Histogram::new_with_bounds(1, 10_000_000, 3)
+                .expect("constant, valid histogram bounds"),
+        }
+    }
+
+    /// One line: frames, p50, p99 and max in milliseconds.
+    pub fn summary_line(&self) -> String {
+        let ms = |v: u64| v as f64 / 1e3;
+        format!(
+            "render: {} frames timed (after the first {UNTIMED_FRAMES}), p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms",
+            self.us.len(),
+            ms(self.us.value_at_quantile(0.5)),
+            ms(self.us.value_at_quantile(0.99)),
+            ms(self.us.max())
+        )
+    }
+}
 
 /// The world's own options (`daemons.world.args`, or `bica world run`'s).
 #[derive(Debug, Clone, Parser)]
@@ -132,7 +162,7 @@ pub struct PhysicsTask {
     exchange: Arc<Exchange>,
     steps_per_tick: u32,
     commands: [MotorCommand; SERVOS],
-    camera: Option<JoinHandle<anyhow::Result<()>>>,
+    camera: Option<JoinHandle<anyhow::Result<RenderTimes>>>,
     bus: Option<VirtualBus>,
 }
 
@@ -189,12 +219,20 @@ impl Task for PhysicsTask {
     }
 }
 
+impl PhysicsTask {
+    /// Stops the camera thread and returns how long its frames took (`None` when it had
+    /// already stopped, or failed).
+    pub fn finish(&mut self) -> Option<RenderTimes> {
+        self.exchange.stop.store(true, Ordering::Relaxed);
+        let times = self.camera.take()?.join().ok()?.ok()?;
+        tracing::info!("{}", times.summary_line());
+        Some(times)
+    }
+}
+
 impl Drop for PhysicsTask {
     fn drop(&mut self) {
-        self.exchange.stop.store(true, Ordering::Relaxed);
-        if let Some(t) = self.camera.take() {
-            let _ = t.join();
-        }
+        self.finish();
         drop(self.bus.take());
     }
 }
@@ -330,7 +368,8 @@ impl CameraLoop {
         })
     }
 
-    fn run(&mut self) -> anyhow::Result<()> {
+    fn run(&mut self) -> anyhow::Result<RenderTimes> {
+        let mut times = RenderTimes::new();
         let epoch = now_ns();
         let mut next = epoch;
         let mut view = None;
@@ -358,11 +397,18 @@ impl CameraLoop {
             let now = now_ns();
             let t_s = now.saturating_sub(epoch) as f64 / 1e9;
             let (camera, pool) = (&mut self.camera, &self.pool);
+            let started = now_ns();
             let seq = self.kinect.publish(now, |frame| {
                 pool.install(|| {
                     camera.capture(t_s, epoch, body, request.as_ref(), frame, &mut truth)
                 })
             })?;
+            if frames >= UNTIMED_FRAMES {
+                // saturating: a frame beyond the histogram's 10 s counts as 10 s
+                times
+                    .us
+                    .saturating_record(now_ns().saturating_sub(started) / 1_000);
+            }
             truth.kinect_seq = seq;
             self.truth.publish(now, |t| *t = truth)?;
             frames += 1;
@@ -385,6 +431,6 @@ impl CameraLoop {
                 next += (now - next).div_ceil(FRAME_PERIOD_NS) * FRAME_PERIOD_NS;
             }
         }
-        Ok(())
+        Ok(times)
     }
 }
