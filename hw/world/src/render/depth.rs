@@ -110,22 +110,27 @@ pub(crate) fn raw(inv_z: f32, g: f32, noise_scale: f32) -> u16 {
 }
 
 /// [`raw`] with z = 1 / `inv_z` given, branch-free so a row's loop of it vectorises.
+///
+/// In f32 (twice the lanes of f64): the disparity is worked out relative to 1024, so its
+/// values (about -346..-21) keep a finer ulp than 678..1003 would. Against the same sum in f64
+/// a value moves by one step only where it falls within about 1e-4 of a half-way point.
 #[inline]
 pub(crate) fn raw_at(inv_z: f32, z: f32, g: f32, noise_scale: f32) -> u16 {
-    const PER_DISPARITY: f64 = 1.0 / camera::DISPARITY_SCALE;
+    const PER_DISPARITY: f32 = (1.0 / camera::DISPARITY_SCALE) as f32;
+    // the disparity of 1/z = 0 less 1024, worked out in f64 once
+    const AT_ZERO: f32 = (-camera::DISPARITY_OFFSET / camera::DISPARITY_SCALE - 1024.0) as f32;
     let in_range = (MIN_DEPTH_M..=MAX_DEPTH_M).contains(&z);
-    let iz = f64::from(inv_z);
-    let sigma_d = f64::from(noise_sigma_m(z) * inv_z * inv_z) * -PER_DISPARITY;
-    let d = (iz - camera::DISPARITY_OFFSET) * PER_DISPARITY + f64::from(g * noise_scale) * sigma_d;
+    let sigma_d = noise_sigma_m(z) * inv_z * inv_z * -PER_DISPARITY;
+    let d = inv_z * PER_DISPARITY + AT_ZERO + g * noise_scale * sigma_d;
     let (nearest, farthest) = valid_raw();
-    // held in the valid raw values; adding 2^52 leaves
-    // the nearest integer in the mantissa's low bits (a cast would saturate lane by lane)
-    const MAGIC: f64 = 4_503_599_627_370_496.0;
-    let (lo, hi) = (f64::from(nearest), f64::from(farthest));
-    // comparisons (NaN fails the first and becomes `lo`), not f64::max/min
+    // held in the valid raw values; adding 1.5 * 2^23 leaves the nearest integer (of a value
+    // either side of 0) in the mantissa's low bits (a cast would saturate lane by lane)
+    const MAGIC: f32 = 12_582_912.0;
+    let (lo, hi) = (f32::from(nearest) - 1024.0, f32::from(farthest) - 1024.0);
+    // comparisons (NaN fails the first and becomes `lo`), not f32::max/min
     let d = if d > lo { d } else { lo };
     let d = if d < hi { d } else { hi };
-    let r = ((d + MAGIC).to_bits() - MAGIC.to_bits()) as u16;
+    let r = ((d + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits()) as i32 + 1024) as u16;
     if in_range { r } else { NO_READING }
 }
 
