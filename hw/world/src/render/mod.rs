@@ -94,7 +94,9 @@ pub struct Renderer {
     /// Per pixel: the index of the triangle drawn there, `u32::MAX` for none.
     ids: Vec<u32>,
     labels: Vec<u32>,
-    /// The projector's 1/z, `projector_width` columns per row.
+    /// The projector's 1/z, `projector_width` columns per row: its view's columns from
+    /// [`depth::PROJECTOR_MARGIN`] on (the ones left of that are never looked up: a point's
+    /// projector column is its own plus a shift that is never negative, and the margin).
     projector_z: Vec<f32>,
     /// One primitive's vertices in camera space, with world normals, as each view sees them.
     verts: Vec<ViewVertex>,
@@ -128,7 +130,7 @@ impl Renderer {
         let margin = depth::PROJECTOR_MARGIN;
         // the projector is on the camera's left (+x): it sees the colour image's content
         // shifted right, so its buffer extends on both sides by the margin
-        let projector_width = intrinsics.width + 2 * margin;
+        let projector_width = intrinsics.width + margin;
         let meshes = mesh::Meshes::new();
         let mut r = Self {
             intr: intrinsics,
@@ -339,9 +341,10 @@ impl Renderer {
                 z.fill(0.0);
                 ids.fill(u32::MAX);
                 pz.fill(0.0);
-                depth_pass(ctx.tris, bins.band(b), rows, w, z, Some(ids));
-                let projector_tris = &self.projector_tris;
-                depth_pass(projector_tris, projector_bins.band(b), rows, pw, pz, None);
+                depth_pass(ctx.tris, bins.band(b), rows, (w, 0), z, Some(ids));
+                let (projector_tris, skip) = (&self.projector_tris, depth::PROJECTOR_MARGIN);
+                let pass = (pw, skip as i32);
+                depth_pass(projector_tris, projector_bins.band(b), rows, pass, pz, None);
                 for row in 0..z.len() / w {
                     let span = row * w..(row + 1) * w;
                     ctx.resolve_row(
@@ -543,7 +546,12 @@ impl Resolve<'_> {
         {
             p.copy_from_slice(&[r, g, b]);
         }
-        let (fx, scale, pw) = (self.fx, self.depth_scale, proj_row.len());
+        let (fx, scale) = (self.fx, self.depth_scale);
+        // the projector's view is the buffer's width and the margin left of it that it skips
+        let (skip, pw) = (
+            depth::PROJECTOR_MARGIN,
+            proj_row.len() + depth::PROJECTOR_MARGIN,
+        );
         let (na, nb) = self
             .noise_tables
             .slices(self.noise, 3 * self.pixels + at, w);
@@ -559,7 +567,9 @@ impl Resolve<'_> {
             *dc = if drawn { raw } else { NO_READING };
             *zc = if drawn { zm } else { f32::INFINITY };
             *iz = inv_z;
-            *q = depth::projector_index(depth::projector_position(fx, i, inv_z), pw);
+            // an index into the buffer: every pixel inside the view is at or right of the
+            // skipped margin, and the ones outside (-1) stay negative
+            *q = depth::projector_index(depth::projector_position(fx, i, inv_z), pw) - skip as i32;
         }
         for ((&q, dc), &inv_z) in s.column.iter().zip(depth.iter_mut()).zip(&s.inv_z) {
             // no branch on the data: which pixels are shadowed follows the scene's edges, too
@@ -621,22 +631,31 @@ impl Bins {
 }
 
 /// Rasterises the triangles `ids` of `tris` into the band of `rows` of a z-buffer `w` wide
-/// (1/z, nearest kept), noting in `ids_out` which triangle each pixel shows.
+/// (1/z, nearest kept), noting in `ids_out` which triangle each pixel shows. The buffer holds
+/// the view's columns from `skip` on: the ones left of that are not drawn.
 #[inline(never)]
 fn depth_pass(
     tris: &[Tri],
     ids: &[u32],
     rows: (i32, i32),
-    w: usize,
+    (w, skip): (usize, i32),
     z: &mut [f32],
     mut ids_out: Option<&mut [u32]>,
 ) {
     for &id in ids {
         let t = &tris[id as usize];
+        if t.col1 < skip {
+            continue;
+        }
         let p = t.inv_z;
         raster::spans(t, rows, |row, lo, hi| {
+            // the same plane offsets (from col0) whatever is skipped: the same values
+            let lo = lo.max(skip - t.col0);
+            if lo > hi {
+                return;
+            }
             // pixels col0 + lo ..= col0 + hi of `row`: straight select loops that vectorise
-            let start = (row - rows.0) as usize * w + (t.col0 + lo) as usize;
+            let start = (row - rows.0) as usize * w + (t.col0 + lo - skip) as usize;
             let n = (hi - lo + 1) as usize;
             let dy = (row - t.row0) as f32;
             let zs = &mut z[start..start + n];
