@@ -419,49 +419,134 @@ pub(crate) fn spans(tri: &Tri, rows: (i32, i32), mut visit: impl FnMut(i32, i32,
         step_x[k] = -ey * SUB;
         step_y[k] = ex * SUB;
     }
-    // the reciprocal steps, for a quick estimate of each edge's crossing (then made exact)
-    let inv = step_x.map(|a| if a == 0 { 0.0 } else { 1.0 / a as f64 });
+    // each edge's crossing walked row by row in integers: for a step a > 0, the first i with
+    // e + a i >= 0 is q = ceil(-e / a), kept with the remainder r = e + a q in [0, a); for
+    // a < 0 the last one is q = floor(e / -a), with r = e + a q in [0, -a). A row adds step_y
+    // to e: q moves by the quotient of step_y (worked out once), and by one more when the
+    // remainders add up past the step. No division or multiplication per row.
+    let mut walk = [EdgeWalk::default(); 3];
+    for k in 0..3 {
+        let e = base[k] + step_y[k] * i64::from(r0);
+        walk[k] = EdgeWalk::new(e, step_x[k], step_y[k]);
+    }
     let span = i64::from(tri.col1 - tri.col0);
     for row in r0..=r1 {
         let (mut lo, mut hi) = (0i64, span);
-        for k in 0..3 {
-            let e = base[k] + step_y[k] * i64::from(row);
-            let a = step_x[k];
-            let inside = |i: i64| e + a * i >= 0;
-            if a == 0 {
-                if e < 0 {
-                    hi = -1;
-                }
-            } else if a > 0 {
-                if e < 0 {
-                    // the first i with e + a i >= 0
-                    let mut i = (-e as f64 * inv[k]) as i64;
-                    while !inside(i) {
-                        i += 1;
+        for w in &mut walk {
+            match w.kind {
+                EdgeKind::Level => {
+                    if w.q < 0 {
+                        hi = -1;
                     }
-                    while i > 0 && inside(i - 1) {
-                        i -= 1;
+                    w.q += w.step_q;
+                }
+                EdgeKind::Rising => {
+                    lo = lo.max(w.q);
+                    w.q -= w.step_q;
+                    w.r += w.step_r;
+                    if w.r >= w.m {
+                        w.r -= w.m;
+                        w.q -= 1;
                     }
-                    lo = lo.max(i);
                 }
-            } else if e < 0 {
-                hi = -1;
-            } else {
-                // the last i with e + a i >= 0
-                let mut i = (e as f64 * -inv[k]) as i64;
-                while inside(i + 1) {
-                    i += 1;
+                EdgeKind::Falling => {
+                    hi = hi.min(w.q);
+                    w.q += w.step_q;
+                    w.r += w.step_r;
+                    if w.r >= w.m {
+                        w.r -= w.m;
+                        w.q += 1;
+                    }
                 }
-                while i > 0 && !inside(i) {
-                    i -= 1;
-                }
-                hi = hi.min(i);
             }
         }
         if lo <= hi {
             visit(row, lo as i32, hi as i32);
         }
     }
+}
+
+/// How an edge function changes along a row ([`spans`]).
+#[derive(Debug, Clone, Copy, Default)]
+enum EdgeKind {
+    /// Not at all: the row is inside or not (`q` holds the edge's value).
+    #[default]
+    Level,
+    /// Growing: inside from a first column on.
+    Rising,
+    /// Falling: inside up to a last column.
+    Falling,
+}
+
+/// One edge's crossing of the current row, walked from row to row ([`spans`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct EdgeWalk {
+    kind: EdgeKind,
+    /// The first (rising) or last (falling) column inside, or the value (level).
+    q: i64,
+    /// The remainder, in [0, m).
+    r: i64,
+    /// |step along x|.
+    m: i64,
+    /// The row step's quotient and remainder by m (its value for a level edge).
+    step_q: i64,
+    step_r: i64,
+}
+
+impl EdgeWalk {
+    fn new(e: i64, a: i64, step_y: i64) -> Self {
+        match a.signum() {
+            0 => Self {
+                kind: EdgeKind::Level,
+                q: e,
+                step_q: step_y,
+                ..Self::default()
+            },
+            1 => {
+                // ceil(-e / a) = -floor(e / a), and e + a q is then floor's remainder
+                let (f, r) = floor_div(e, a);
+                let (step_q, step_r) = floor_div(step_y, a);
+                Self {
+                    kind: EdgeKind::Rising,
+                    q: -f,
+                    r,
+                    m: a,
+                    step_q,
+                    step_r,
+                }
+            }
+            _ => {
+                let m = -a;
+                let (q, r) = floor_div(e, m);
+                let (step_q, step_r) = floor_div(step_y, m);
+                Self {
+                    kind: EdgeKind::Falling,
+                    q,
+                    r,
+                    m,
+                    step_q,
+                    step_r,
+                }
+            }
+        }
+    }
+}
+
+/// floor(n / d) and its remainder in [0, d), for d > 0: a float estimate made exact (an
+/// integer division costs several times more).
+#[inline]
+fn floor_div(n: i64, d: i64) -> (i64, i64) {
+    let mut q = (n as f64 / d as f64) as i64;
+    let mut r = n - d * q;
+    while r < 0 {
+        q -= 1;
+        r += d;
+    }
+    while r >= d {
+        q += 1;
+        r -= d;
+    }
+    (q, r)
 }
 
 #[cfg(test)]
@@ -533,6 +618,31 @@ mod tests {
         // wholly behind: nothing
         let behind = [v(0.3, 0.0, -1.0), v(0.0, 0.3, -1.0), v(-0.3, 0.0, -1.0)];
         assert!(covered(&view, behind).iter().all(|&n| n == 0));
+    }
+
+    #[test]
+    fn floor_division_matches_the_integer_one() {
+        for n in [
+            -1_000_000_007i64,
+            -17,
+            -16,
+            -15,
+            -1,
+            0,
+            1,
+            15,
+            16,
+            17,
+            99_999_999_999,
+        ] {
+            for d in [1i64, 3, 16, 17, 4096, 1_000_003] {
+                assert_eq!(
+                    floor_div(n, d),
+                    (n.div_euclid(d), n.rem_euclid(d)),
+                    "{n} {d}"
+                );
+            }
+        }
     }
 
     #[test]
