@@ -94,7 +94,8 @@ pub(crate) fn projector_column(fx: f32, col: usize, inv_z: f32, width: usize) ->
 pub(crate) fn projector_position(fx: f32, col: usize, inv_z: f32) -> f32 {
     // colour centre u = col + 0.5; projector u' = u + fx X / z, shifted by the margin; the
     // projector column whose centre is at u' is u' - 0.5
-    col as f32 + fx * IR_PROJECTOR_X_M * inv_z + PROJECTOR_MARGIN as f32
+    // the column through i32 (the same value): a vector of u64 converts to f32 lane by lane
+    col as i32 as f32 + fx * IR_PROJECTOR_X_M * inv_z + PROJECTOR_MARGIN as f32
 }
 
 /// The raw value of a surface at 1/z = `inv_z` (1/metres; 0 for none) with the noise variate
