@@ -31,6 +31,9 @@ use rayon::prelude::*;
 
 /// Rows of the image drawn by one parallel task.
 const BAND_ROWS: usize = 16;
+/// Rows of the projector's buffer per band: its even rows, and the next band's first (the
+/// projector is drawn at half the rows, see [`Renderer::draw`]).
+const PROJECTOR_BAND_ROWS: usize = BAND_ROWS / 2 + 1;
 /// Primitives the buffers hold from the start (more make them grow once).
 const INITIAL_PRIMITIVES: usize = 96;
 
@@ -94,7 +97,8 @@ pub struct Renderer {
     /// Per pixel: the index of the triangle drawn there, `u32::MAX` for none.
     ids: Vec<u32>,
     labels: Vec<u32>,
-    /// The projector's 1/z, `projector_width` columns per row: its view's columns from
+    /// The projector's 1/z, [`PROJECTOR_BAND_ROWS`] rows per band of `projector_width`
+    /// columns: its view's columns from
     /// [`depth::PROJECTOR_MARGIN`] on (the ones left of that are never looked up: a point's
     /// projector column is its own plus a shift that is never negative, and the margin).
     projector_z: Vec<f32>,
@@ -142,7 +146,12 @@ impl Renderer {
             z: vec![0.0; pixels],
             ids: vec![u32::MAX; pixels],
             labels: vec![0; pixels],
-            projector_z: vec![0.0; projector_width * intrinsics.height],
+            projector_z: vec![
+                0.0;
+                projector_width
+                    * PROJECTOR_BAND_ROWS
+                    * intrinsics.height.div_ceil(BAND_ROWS)
+            ],
             verts: Vec::with_capacity(meshes.max_counts().0),
             projector_verts: Vec::with_capacity(meshes.max_counts().0),
             meshes,
@@ -151,7 +160,7 @@ impl Renderer {
             projector_tris: Vec::new(),
             shading: Vec::new(),
             scratch: (0..intrinsics.height.div_ceil(BAND_ROWS))
-                .map(|_| RowScratch::new(intrinsics.width))
+                .map(|_| RowScratch::new(intrinsics.width, projector_width))
                 .collect(),
             noise_tables: shade::NoiseTables::new(intrinsics.width),
             bins: Bins::default(),
@@ -309,6 +318,7 @@ impl Renderer {
         let pw = self.projector_width;
         let ctx = Resolve {
             w,
+            height: self.intr.height,
             fx: self.intr.fx,
             light_dir,
             noise: shade::NoiseTables::offsets(shade::frame_key(seed, frame, 0)),
@@ -322,15 +332,16 @@ impl Renderer {
             shading: &self.shading,
         };
         let bands = self.intr.height.div_ceil(BAND_ROWS);
-        self.bins.fill(&self.tris, bands);
-        self.projector_bins.fill(&self.projector_tris, bands);
+        self.bins.fill(&self.tris, bands, 0);
+        // a band's projector rows reach the next band's first row
+        self.projector_bins.fill(&self.projector_tris, bands, 1);
         let (bins, projector_bins) = (&self.bins, &self.projector_bins);
         let band = BAND_ROWS * w;
         self.z
             .par_chunks_mut(band)
             .zip(self.ids.par_chunks_mut(band))
             .zip(self.labels.par_chunks_mut(band))
-            .zip(self.projector_z.par_chunks_mut(BAND_ROWS * pw))
+            .zip(self.projector_z.par_chunks_mut(PROJECTOR_BAND_ROWS * pw))
             .zip(out.rgb.par_chunks_mut(band * 3))
             .zip(out.depth.par_chunks_mut(band))
             .zip(self.scratch.par_iter_mut())
@@ -343,16 +354,37 @@ impl Renderer {
                 pz.fill(0.0);
                 depth_pass(ctx.tris, bins.band(b), rows, (w, 0), z, Some(ids));
                 let (projector_tris, skip) = (&self.projector_tris, depth::PROJECTOR_MARGIN);
+                // the projector at half the rows: rows y0, y0 + 2, ..., y0 + 16 (the next
+                // band's first, drawn again here: the same values). An odd row's shadow test
+                // reads the farther (per pixel) of the rows above and below it, as a column
+                // between two projector pixels does, so a surface sloping up or down does not
+                // shadow itself; a shadow's horizontal edge moves by at most one row (toward
+                // the shadow: a pixel next to the edge is shadowed only if both rows are).
+                let last = ctx.height as i32 - 1;
+                let projector_rows = (rows.0, (rows.0 + BAND_ROWS as i32).min(last) + 1);
                 let pass = (pw, skip as i32);
-                depth_pass(projector_tris, projector_bins.band(b), rows, pass, pz, None);
+                depth_pass_even(
+                    projector_tris,
+                    projector_bins.band(b),
+                    projector_rows,
+                    pass,
+                    pz,
+                );
                 for row in 0..z.len() / w {
                     let span = row * w..(row + 1) * w;
+                    let (above, below) = (row / 2, row.div_ceil(2));
+                    let below = if y0 + 2 * below > last as usize {
+                        above
+                    } else {
+                        below
+                    };
+                    let proj_rows = [above, below].map(|r| &pz[r * pw..(r + 1) * pw]);
                     ctx.resolve_row(
                         y0 + row,
                         &mut z[span.clone()],
                         &ids[span.clone()],
                         &mut labels[span.clone()],
-                        &pz[row * pw..(row + 1) * pw],
+                        proj_rows,
                         &mut rgb[span.start * 3..span.end * 3],
                         &mut depth[span],
                         lin,
@@ -365,6 +397,7 @@ impl Renderer {
 /// What resolving a pixel needs, shared by the bands.
 struct Resolve<'a> {
     w: usize,
+    height: usize,
     fx: f32,
     light_dir: Vec3,
     noise: shade::NoiseOffsets,
@@ -408,15 +441,18 @@ struct RowScratch {
     column: Vec<i32>,
     /// Per pixel: 1/z (the z-buffer holds z by then).
     inv_z: Vec<f32>,
+    /// An odd row's projector 1/z: the farther of the rows above and below.
+    projector: Vec<f32>,
 }
 
 impl RowScratch {
-    fn new(w: usize) -> Self {
+    fn new(w: usize, projector_width: usize) -> Self {
         Self {
             level: vec![0; 3 * w],
             bytes: vec![0; 3 * w],
             column: vec![0; w],
             inv_z: vec![0.0; w],
+            projector: vec![0.0; projector_width],
         }
     }
 }
@@ -434,7 +470,7 @@ impl Resolve<'_> {
         z: &mut [f32],
         ids: &[u32],
         labels: &mut [u32],
-        proj_row: &[f32],
+        proj_rows: [&[f32]; 2],
         rgb: &mut [u8],
         depth: &mut [u16],
         s: &mut RowScratch,
@@ -548,9 +584,10 @@ impl Resolve<'_> {
         }
         let (fx, scale) = (self.fx, self.depth_scale);
         // the projector's view is the buffer's width and the margin left of it that it skips
+        let [above, below] = proj_rows;
         let (skip, pw) = (
             depth::PROJECTOR_MARGIN,
-            proj_row.len() + depth::PROJECTOR_MARGIN,
+            above.len() + depth::PROJECTOR_MARGIN,
         );
         let (na, nb) = self
             .noise_tables
@@ -571,6 +608,16 @@ impl Resolve<'_> {
             // skipped margin, and the ones outside (-1) stay negative
             *q = depth::projector_index(depth::projector_position(fx, i, inv_z), pw) - skip as i32;
         }
+        let proj_row = if std::ptr::eq(above, below) {
+            above
+        } else {
+            // an odd row: the farther of the projector's rows above and below
+            let farther = s.projector.iter_mut().zip(above).zip(below);
+            for ((m, &a), &b) in farther {
+                *m = if a < b { a } else { b };
+            }
+            &s.projector[..]
+        };
         for ((&q, dc), &inv_z) in s.column.iter().zip(depth.iter_mut()).zip(&s.inv_z) {
             // no branch on the data: which pixels are shadowed follows the scene's edges, too
             // irregular to predict
@@ -598,8 +645,11 @@ impl Bins {
         self.ids.reserve(bands * tris);
     }
 
-    fn fill(&mut self, tris: &[Tri], bands: usize) {
-        let span = |t: &Tri| (t.row0 as usize / BAND_ROWS)..=(t.row1 as usize / BAND_ROWS);
+    /// Bins `tris`, each in the bands its rows reach and in the `reach` bands before those.
+    fn fill(&mut self, tris: &[Tri], bands: usize, reach: usize) {
+        let span = |t: &Tri| {
+            (t.row0 as usize / BAND_ROWS).saturating_sub(reach)..=(t.row1 as usize / BAND_ROWS)
+        };
         self.start.clear();
         self.start.resize(bands + 1, 0);
         for t in tris {
@@ -677,6 +727,39 @@ fn depth_pass(
                         *zc = f32::from_bits((iz.to_bits() & m) | (zc.to_bits() & !m));
                     }
                 }
+            }
+        });
+    }
+}
+
+/// [`depth_pass`] of the rows `rows.0`, `rows.0 + 2`, ... (below `rows.1`) into consecutive rows
+/// of `z`, with no triangle ids.
+#[inline(never)]
+fn depth_pass_even(
+    tris: &[Tri],
+    ids: &[u32],
+    rows: (i32, i32),
+    (w, skip): (usize, i32),
+    z: &mut [f32],
+) {
+    for &id in ids {
+        let t = &tris[id as usize];
+        if t.col1 < skip {
+            continue;
+        }
+        let p = t.inv_z;
+        raster::spans(t, rows, |row, lo, hi| {
+            let lo = lo.max(skip - t.col0);
+            if (row - rows.0) % 2 != 0 || lo > hi {
+                return;
+            }
+            let start = (row - rows.0) as usize / 2 * w + (t.col0 + lo - skip) as usize;
+            let n = (hi - lo + 1) as usize;
+            let dy = (row - t.row0) as f32;
+            for (k, zc) in z[start..start + n].iter_mut().enumerate() {
+                let iz = p.at((lo + k as i32) as f32, dy);
+                let m = 0u32.wrapping_sub(u32::from(iz > *zc));
+                *zc = f32::from_bits((iz.to_bits() & m) | (zc.to_bits() & !m));
             }
         });
     }
