@@ -9,7 +9,8 @@
 //! noise for the depth ([`depth`]). A band's pixels depend only on the triangles and their
 //! positions, so the bytes do not depend on the number of threads. The projector shares the
 //! colour camera's rows (it sits beside it along x), so a band needs only its own rows of the
-//! projector's buffer.
+//! projector's buffer (drawn at half the rows: its even ones, and the next band's first, which
+//! that band draws too).
 //!
 //! Depth is registered to the colour image: pixel (u, v) of the depth image is pixel (u, v) of
 //! the colour image, both drawn with the colour camera's intrinsics.
