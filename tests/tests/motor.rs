@@ -194,7 +194,7 @@ fn an_out_of_range_goal_is_clamped_and_an_unplugged_bus_is_survived() {
         "motor2",
         &config(&link, &format!(", \"--motions\", \"{}\"", file.display())),
     );
-    let (mut sup, mut choices, mut states, _ipc) = start(&sys);
+    let (sup, mut choices, mut states, _ipc) = start(&sys);
     choices
         .publish(0, |a| {
             a.tick = 7;
@@ -228,15 +228,7 @@ fn an_out_of_range_goal_is_clamped_and_an_unplugged_bus_is_survived() {
             .unwrap()
             .is_some_and(|s| s.payload().bus_errors > 0)
     });
-    let status = sup.wait_json("a status", SOON, |v| v["event"] == "status");
-    assert!(running(&status, "motor"), "{status}");
-    assert_eq!(
-        daemon_in(&status, "motor").unwrap()["restarts"],
-        0,
-        "{status}"
-    );
-    sup.signal(libc::SIGINT);
-    assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
+    bica_tests::stop_with_no_restart(sup, "motor");
 }
 
 #[test]

@@ -13,7 +13,7 @@ use bica_hw::dynamixel::virtual_bus::{VirtualBus, VirtualBusConfig};
 use bica_hw::dynamixel::virtual_servo::{SITTING, STANDING};
 use bica_runtime::FramePublisher;
 use bica_shm_types::WorldStatus;
-use bica_tests::{Line, Proc, SOON, System, daemon_in, running, wait_until};
+use bica_tests::{Line, Proc, SOON, System, running, stop_with_no_restart, wait_until};
 
 fn config(extra_args: &str) -> String {
     format!(
@@ -107,19 +107,6 @@ fn assert_not_moved(bus: &VirtualBus, pose: &[u16; 18]) {
     }
 }
 
-/// Stops the supervisor; it must exit cleanly, the motor daemon never restarted.
-fn stop(mut sup: Proc) {
-    let status = sup.wait_json("a status", SOON, |v| v["event"] == "status");
-    assert!(running(&status, "motor"), "{status}");
-    assert_eq!(
-        daemon_in(&status, "motor").unwrap()["restarts"],
-        0,
-        "{status}"
-    );
-    sup.signal(libc::SIGINT);
-    assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
-}
-
 /// The motor daemon started on a world whose robot stands at `pose`, announced before the
 /// daemon starts (history 1 hands it the last status).
 fn start_on_the_world(test: &str, pose: &[u16; 18], driven: bool) {
@@ -130,7 +117,7 @@ fn start_on_the_world(test: &str, pose: &[u16; 18], driven: bool) {
     announce(&mut status, &bus);
     let sup = sys.supervisor();
     wait_held(&bus, 100, &mut status);
-    stop(sup);
+    stop_with_no_restart(sup, "motor");
     assert_not_moved(&bus, pose);
 }
 
@@ -174,7 +161,7 @@ fn a_world_restarted_on_a_new_port_is_followed_and_its_robot_read_before_it_is_m
         moved_at.elapsed()
     );
     drop(first);
-    stop(sup);
+    stop_with_no_restart(sup, "motor");
     // every goal the new robot got is its own reading, none the sitting robot's
     assert_not_moved(&second, &STANDING);
 }
@@ -197,7 +184,7 @@ fn a_world_restarted_on_the_same_port_is_read_anew_before_it_is_moved() {
     let mut status = world_status(&sys, &ipc);
     announce(&mut status, &second);
     wait_held(&second, 50, &mut status);
-    stop(sup);
+    stop_with_no_restart(sup, "motor");
     assert_not_moved(&second, &STANDING);
     eprintln!(
         "the restarted world's port: {} (before: {})",

@@ -31,6 +31,24 @@ pub struct MotorCommand {
     pub punch: u16,
 }
 
+impl MotorCommand {
+    /// Torque on toward `goal` with the AX-12A's factory control table: torque limit 1023,
+    /// margins 1, slopes 32, punch 32, moving speed 0 (the motor's top speed).
+    pub fn factory_hold(goal: f64) -> Self {
+        Self {
+            torque_on: true,
+            goal,
+            speed_limit_units_s: 0.0,
+            torque_fraction: 1.0,
+            cw_margin: 1,
+            ccw_margin: 1,
+            cw_slope: 32,
+            ccw_slope: 32,
+            punch: 32,
+        }
+    }
+}
+
 /// What the simulated joint did, for the servo to report.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct JointSense {

@@ -10,17 +10,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
 fn commands() -> [MotorCommand; 18] {
-    STANDING.map(|p| MotorCommand {
-        torque_on: true,
-        goal: f64::from(p),
-        speed_limit_units_s: 0.0,
-        torque_fraction: 1.0,
-        cw_margin: 1,
-        ccw_margin: 1,
-        cw_slope: 32,
-        ccw_slope: 32,
-        punch: 32,
-    })
+    STANDING.map(|p| MotorCommand::factory_hold(f64::from(p)))
 }
 
 fn step(c: &mut Criterion) {

@@ -130,24 +130,10 @@ impl Actuator {
 mod tests {
     use super::*;
 
-    fn on(goal: f64) -> MotorCommand {
-        MotorCommand {
-            torque_on: true,
-            goal,
-            speed_limit_units_s: 0.0,
-            torque_fraction: 1.0,
-            cw_margin: 1,
-            ccw_margin: 1,
-            cw_slope: 32,
-            ccw_slope: 32,
-            punch: 32,
-        }
-    }
-
     #[test]
     fn the_set_point_moves_at_the_moving_speed_and_stops_at_the_goal() {
         let mut a = Actuator::new(500.0);
-        let mut cmd = on(600.0);
+        let mut cmd = MotorCommand::factory_hold(600.0);
         cmd.speed_limit_units_s = 100.0;
         for _ in 0..100 {
             a.drive(&cmd, a.setpoint(), 0.0, 0.01);
@@ -159,12 +145,12 @@ mod tests {
         assert!((b.setpoint() - 510.0).abs() < 1e-9);
         // speed 0 is the top speed
         let mut c = Actuator::new(0.0);
-        c.drive(&on(1023.0), 0.0, 0.0, 0.05);
+        c.drive(&MotorCommand::factory_hold(1023.0), 0.0, 0.0, 0.05);
         assert!((c.setpoint() - TOP_SPEED_UNITS_S * 0.05).abs() < 1e-9);
         // a blocked joint: the set-point waits LEAD_UNITS ahead of it
         let mut d = Actuator::new(0.0);
         for _ in 0..10 {
-            d.drive(&on(1023.0), 0.0, 0.0, 0.05);
+            d.drive(&MotorCommand::factory_hold(1023.0), 0.0, 0.0, 0.05);
         }
         assert_eq!(d.setpoint(), LEAD_UNITS);
     }
@@ -172,12 +158,12 @@ mod tests {
     #[test]
     fn the_torque_follows_the_limit_the_compliance_and_the_speed() {
         let mut a = Actuator::new(500.0);
-        let d = a.drive(&on(500.0), 500.0, 0.0, 0.005);
+        let d = a.drive(&MotorCommand::factory_hold(500.0), 500.0, 0.0, 0.005);
         assert_eq!(d.max_torque_nm, 1.5);
         assert!((d.stiffness - 1.5 / (32.0 * RAD_PER_UNIT)).abs() < 1e-9);
         // within the margin no spring force: the target is the joint itself
         assert!((d.target_rad - (500.0 - 511.5) * RAD_PER_UNIT).abs() < 1e-12);
-        let mut half = on(500.0);
+        let mut half = MotorCommand::factory_hold(500.0);
         half.torque_fraction = 0.5;
         half.ccw_slope = 64;
         let d = Actuator::new(500.0).drive(&half, 490.0, 0.0, 0.005);
@@ -187,23 +173,33 @@ mod tests {
         assert!((d.target_rad - (499.0 - 511.5) * RAD_PER_UNIT).abs() < 1e-9);
         // turning toward the goal at half the no-load speed: half the torque
         let half_speed = NO_LOAD_SPEED_RAD_S / 2.0 / RAD_PER_UNIT;
-        let d = Actuator::new(500.0).drive(&on(600.0), 500.0, half_speed, 0.005);
+        let d = Actuator::new(500.0).drive(
+            &MotorCommand::factory_hold(600.0),
+            500.0,
+            half_speed,
+            0.005,
+        );
         assert!((d.max_torque_nm - 0.75).abs() < 1e-9, "{d:?}");
         // braking: full torque
-        let d = Actuator::new(500.0).drive(&on(400.0), 500.0, half_speed, 0.005);
+        let d = Actuator::new(500.0).drive(
+            &MotorCommand::factory_hold(400.0),
+            500.0,
+            half_speed,
+            0.005,
+        );
         assert_eq!(d.max_torque_nm, 1.5);
     }
 
     #[test]
     fn torque_off_is_limp_and_restarts_from_the_joint() {
         let mut a = Actuator::new(500.0);
-        let mut cmd = on(800.0);
+        let mut cmd = MotorCommand::factory_hold(800.0);
         cmd.torque_on = false;
         let d = a.drive(&cmd, 420.0, 5.0, 0.005);
         assert_eq!((d.stiffness, d.max_torque_nm), (0.0, FRICTION_NM));
         assert_eq!(a.setpoint(), 420.0);
         // a goal that is no number holds nothing either
-        let d = a.drive(&on(f64::NAN), 420.0, 0.0, 0.005);
+        let d = a.drive(&MotorCommand::factory_hold(f64::NAN), 420.0, 0.0, 0.005);
         assert_eq!(d.stiffness, 0.0);
     }
 }

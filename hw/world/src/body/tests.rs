@@ -5,24 +5,8 @@ use bica_hw::dynamixel::drive::{JointSense, MotorCommand};
 use bica_hw::dynamixel::virtual_servo::{SITTING, STANDING};
 use glam::Vec3;
 
-/// A servo's command with the AX-12A's factory control table (torque limit 1023, margins 1,
-/// slopes 32, punch 32, moving speed 0 = top speed).
-fn hold(goal: f64) -> MotorCommand {
-    MotorCommand {
-        torque_on: true,
-        goal,
-        speed_limit_units_s: 0.0,
-        torque_fraction: 1.0,
-        cw_margin: 1,
-        ccw_margin: 1,
-        cw_slope: 32,
-        ccw_slope: 32,
-        punch: 32,
-    }
-}
-
 fn pose_commands(pose: &[u16; 18]) -> [MotorCommand; 18] {
-    pose.map(|p| hold(f64::from(p)))
+    pose.map(|p| MotorCommand::factory_hold(f64::from(p)))
 }
 
 fn body(start: [u16; 18]) -> Body {
