@@ -46,7 +46,7 @@ impl Bench {
     /// Steps the physics to the next frame's time (not timed); returns the frame's time.
     fn advance(&mut self) -> f64 {
         let t = self.index as f64 * FRAME_PERIOD_NS as f64 / 1e9;
-        while f64::from(self.physics.view().sim_time_s) < t {
+        while self.physics.body().sim_time_s() < t {
             self.physics.step();
         }
         self.index += 1;
