@@ -18,7 +18,7 @@ use bica_shm_types::world::{MAX_TRUTH_OBJECTS, MAX_TRUTH_PEOPLE, ObjectTruth, Wo
 
 use crate::audio::{Microphones, WordBank};
 use crate::body::{Body, BodyConfig, BodyStatus, RobotDescription};
-use crate::geometry::{Label, Primitive};
+use crate::geometry::{BodyPart, Label, Primitive};
 use crate::people::{Person, Tracker, face_visible};
 use crate::render::{Images, Renderer};
 use crate::scene::{Scene, StartPose};
@@ -358,17 +358,29 @@ impl CameraSide {
 
     fn fill_truth(&self, t_s: f64, epoch_ns: u64, body: &BodyView, truth: &mut WorldTruth) {
         let camera_from_world = body.camera.inverse();
-        let labels = self.renderer.labels();
         truth.sim_time_ns = (t_s * 1e9) as u64;
         truth.seed = self.scene.seed;
         truth.object_count = self.scene.objects.len().min(MAX_TRUTH_OBJECTS) as u32;
-        // every block's visible pixels in one branch-free pass over the label image (0.4 ms
-        // with `Label::unpack` per pixel); the last slot takes the indices past the truth's
-        let object = Label::Object(0).pack();
-        let mut visible = [0u32; MAX_TRUTH_OBJECTS + 1];
-        for &l in labels {
-            let slot = (((l >> 16) & 0xff) as usize).min(MAX_TRUTH_OBJECTS);
-            visible[slot] += u32::from(l & 0xff00_0000 == object);
+        // every block's and every face's pixels, from the renderer's count per primitive (a
+        // pass over the label image per frame cost 0.8 ms); a block past the truth's slots, or
+        // a person past them, adds nothing
+        let mut visible = [0u32; MAX_TRUTH_OBJECTS];
+        let mut faces = [0u64; MAX_TRUTH_PEOPLE];
+        let face = BodyPart::Face as u16;
+        for (p, &n) in self.prims.iter().zip(self.renderer.visible_pixels()) {
+            match p.label {
+                Label::Object(i) => {
+                    if let Some(v) = visible.get_mut(usize::from(i)) {
+                        *v += n;
+                    }
+                }
+                Label::Person(i, part) if part == face => {
+                    if let Some(f) = faces.get_mut(usize::from(i)) {
+                        *f += u64::from(n);
+                    }
+                }
+                _ => {}
+            }
         }
         for (i, (o, t)) in self
             .scene
@@ -396,7 +408,7 @@ impl CameraSide {
         truth.person_count = self.people.len().min(MAX_TRUTH_PEOPLE) as u32;
         for (i, (p, t)) in self.people.iter().zip(truth.people.iter_mut()).enumerate() {
             let expected = p.expected_face_pixels(&body.camera, &self.intrinsics);
-            let face = face_visible(labels, i as u8, expected);
+            let face = face_visible(faces[i], expected);
             *t = p.truth(&body.camera, &self.intrinsics, face);
             // the person's times are the world's seconds; the frames' are CLOCK_MONOTONIC
             t.gesture_started_ns += epoch_ns;

@@ -688,17 +688,19 @@ fn a_face_is_visible_unless_hidden_or_turned_away() {
     let (s, p) = child("normal", true);
     let cam = camera(&s);
     let expected = p.expected_face_pixels(&cam, &RGB);
-    let face = Person::label(0, crate::geometry::BodyPart::Face).pack();
-    let mut labels = vec![0u32; RGB.width * RGB.height];
-    for l in labels.iter_mut().take(expected as usize * 9 / 10) {
-        *l = face;
-    }
-    assert!(face_visible(&labels, 0, expected));
-    assert!(!face_visible(&labels, 1, expected), "someone else's face");
-    for l in labels.iter_mut().take(expected as usize * 7 / 10) {
-        *l = Person::label(0, crate::geometry::BodyPart::HandLeft).pack();
-    }
-    assert!(!face_visible(&labels, 0, expected), "hands over most of it");
+    assert!(
+        expected > 100,
+        "a face at the table fills pixels: {expected}"
+    );
+    let e = u64::from(expected);
+    assert!(face_visible(e * 9 / 10, expected));
+    assert!(
+        face_visible(e.div_ceil(2), expected),
+        "half of it is enough"
+    );
+    assert!(!face_visible(e.div_ceil(2) - 1, expected), "less than half");
+    assert!(!face_visible(e * 3 / 10, expected), "hands over most of it");
+    assert!(!face_visible(0, expected), "out of sight");
     // turned away: none expected
     let back = scene_with("role = \"child\"\nposition = [1.8, 0.0]\nfacing_deg = 0\n");
     let q = Person::new(&back.people[0], &back, 1);

@@ -201,14 +201,9 @@ fn joint_state(p: Vec3, id: JointId, person: u8, c: &Intrinsics, labels: &[u32])
     tracking::INFERRED
 }
 
-/// Whether person `person_index`'s face is visible in the label image: at least half of the
-/// `expected_face_pixels` (what an unhidden face would fill, e.g. from
-/// [`Person::expected_face_pixels`]) show their face. No face is visible where none is expected.
-pub fn face_visible(labels: &[u32], person_index: u8, expected_face_pixels: u32) -> bool {
-    if expected_face_pixels == 0 {
-        return false;
-    }
-    let face = Label::Person(person_index, BodyPart::Face as u16).pack();
-    let n = labels.iter().filter(|l| **l == face).count() as u64;
-    2 * n >= u64::from(expected_face_pixels)
+/// Whether a face is visible: at least half of the `expected_face_pixels` (what an unhidden
+/// face would fill, e.g. from [`Person::expected_face_pixels`]) are among the `face_pixels`
+/// the image shows of it. No face is visible where none is expected.
+pub fn face_visible(face_pixels: u64, expected_face_pixels: u32) -> bool {
+    expected_face_pixels > 0 && 2 * face_pixels >= u64::from(expected_face_pixels)
 }

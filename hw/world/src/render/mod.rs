@@ -29,6 +29,7 @@ use bica_hw::camera::{Intrinsics, NO_READING};
 use glam::{Affine3A, Mat3A, Vec3, Vec3A};
 use raster::{ClipVertex, Plane, Tri, View, ViewVertex};
 use rayon::prelude::*;
+use std::mem::take;
 
 /// Rows of the image drawn by one parallel task.
 const BAND_ROWS: usize = 16;
@@ -111,6 +112,8 @@ pub struct Renderer {
     normals: Vec<TriNormal>,
     projector_tris: Vec<Tri>,
     shading: Vec<PrimShade>,
+    /// Per primitive: its pixels in the last render (the bands' counts summed).
+    visible: Vec<u32>,
     /// Which triangles of `tris` / `projector_tris` reach each band.
     bins: Bins,
     projector_bins: Bins,
@@ -160,6 +163,7 @@ impl Renderer {
             normals: Vec::new(),
             projector_tris: Vec::new(),
             shading: Vec::new(),
+            visible: Vec::new(),
             scratch: (0..intrinsics.height.div_ceil(BAND_ROWS))
                 .map(|_| RowScratch::new(intrinsics.width, projector_width))
                 .collect(),
@@ -188,6 +192,10 @@ impl Renderer {
         self.bins.reserve(bands, tris);
         self.projector_bins.reserve(bands, tris);
         self.shading.reserve(prims);
+        self.visible.reserve(prims);
+        for s in &mut self.scratch {
+            s.pixels.reserve(prims);
+        }
         self.capacity = prims;
     }
 
@@ -230,6 +238,12 @@ impl Renderer {
     /// nothing was drawn).
     pub fn labels(&self) -> &[u32] {
         &self.labels
+    }
+
+    /// How many pixels each primitive of the last render covers (in the order they were
+    /// given): what the label image would count, without a pass over it.
+    pub fn visible_pixels(&self) -> &[u32] {
+        &self.visible
     }
 
     /// The depth of each pixel of the last render: metres along the optical axis, infinite
@@ -275,40 +289,48 @@ impl Renderer {
             (&mut self.projector_tris, &mut self.projector_verts);
         let verts = &mut self.verts;
         let to_projector = Vec3::X * depth::IR_PROJECTOR_X_M;
-        tris.clear();
-        normals.clear();
-        projector_tris.clear();
+        // Each side moves its vectors into locals of its own thread while it pushes: the
+        // vectors' headers (their lengths, written at every push) sit side by side in the
+        // renderer, and two threads writing one cache line made both sides about twice slower
+        // than either alone.
         rayon::join(
             || {
+                let mut local = (take(tris), take(normals), take(verts));
+                let (t, n, v) = (&mut local.0, &mut local.1, &mut local.2);
+                t.clear();
+                n.clear();
                 place_all(
                     meshes,
                     prims,
                     &view,
                     (Vec3::ZERO, true),
                     fx,
-                    verts,
-                    |verts, corners, index| {
-                        camera_view.setup_vertices(verts, corners, index, |tri, c| {
-                            normals.push(TriNormal::new(&tri, &c));
-                            tris.push(tri);
+                    v,
+                    |v, c, i| {
+                        camera_view.setup_vertices(v, c, i, |tri, corners| {
+                            n.push(TriNormal::new(&tri, &corners));
+                            t.push(tri);
                         });
                     },
-                )
+                );
+                (*tris, *normals, *verts) = local;
             },
             || {
+                let mut local = (take(projector_tris), take(projector_verts));
+                let (t, v) = (&mut local.0, &mut local.1);
+                t.clear();
                 place_all(
                     meshes,
                     prims,
                     &view,
                     (to_projector, false),
                     fx,
-                    projector_verts,
-                    |verts, corners, index| {
-                        projector_view.setup_vertices(verts, corners, index, |tri, _| {
-                            projector_tris.push(tri)
-                        });
+                    v,
+                    |v, c, i| {
+                        projector_view.setup_vertices(v, c, i, |tri, _| t.push(tri));
                     },
-                )
+                );
+                (*projector_tris, *projector_verts) = local;
             },
         );
     }
@@ -347,12 +369,17 @@ impl Renderer {
             .zip(out.depth.par_chunks_mut(band))
             .zip(self.scratch.par_iter_mut())
             .enumerate()
+            // a band a job: rayon would otherwise run a few bands in one go per thread, and
+            // a thread that is held up (another daemon's turn on its CPU) holds the frame
+            .with_max_len(1)
             .for_each(|(b, ((((((z, ids), labels), pz), rgb), depth), lin))| {
                 let y0 = b * BAND_ROWS;
                 let rows = (y0 as i32, (y0 + z.len() / w) as i32);
                 z.fill(0.0);
                 ids.fill(u32::MAX);
                 pz.fill(0.0);
+                lin.pixels.clear();
+                lin.pixels.resize(ctx.shading.len(), 0);
                 depth_pass(ctx.tris, bins.band(b), rows, (w, 0), z, Some(ids));
                 let (projector_tris, skip) = (&self.projector_tris, depth::PROJECTOR_MARGIN);
                 // the projector at half the rows: rows y0, y0 + 2, ..., y0 + 16 (the next
@@ -392,6 +419,13 @@ impl Renderer {
                     );
                 }
             });
+        self.visible.clear();
+        self.visible.resize(self.shading.len(), 0);
+        for band in &self.scratch {
+            for (v, n) in self.visible.iter_mut().zip(&band.pixels) {
+                *v += n;
+            }
+        }
     }
 }
 
@@ -444,6 +478,8 @@ struct RowScratch {
     inv_z: Vec<f32>,
     /// An odd row's projector 1/z: the farther of the rows above and below.
     projector: Vec<f32>,
+    /// Per primitive: its pixels in this band.
+    pixels: Vec<u32>,
 }
 
 impl RowScratch {
@@ -454,6 +490,7 @@ impl RowScratch {
             column: vec![0; w],
             inv_z: vec![0.0; w],
             projector: vec![0.0; projector_width],
+            pixels: Vec::new(),
         }
     }
 }
@@ -503,6 +540,7 @@ impl Resolve<'_> {
             let sh = &self.shading[t.prim as usize];
             let normal = &self.normals[id as usize];
             labels[run.clone()].fill(sh.label);
+            s.pixels[t.prim as usize] += run.len() as u32;
             let (a, d) = (sh.ambient, sh.direct);
             if let Some(n) = normal.flat {
                 // a flat face: the per-pixel normal is this one times 1/z, whose direction

@@ -285,6 +285,56 @@ fn the_same_inputs_give_the_same_bytes_whatever_the_threads() {
     assert!(rgb != a.rgb);
 }
 
+/// Per label: the pixels the label image holds, and the pixels the renderer counted for the
+/// primitives carrying it.
+fn counts_by_label(r: &Renderer, prims: &[Primitive]) -> Vec<(u32, usize, usize)> {
+    let mut out: Vec<(u32, usize, usize)> = Vec::new();
+    for (p, &n) in prims.iter().zip(r.visible_pixels()) {
+        let label = p.label.pack();
+        match out.iter_mut().find(|(l, _, _)| *l == label) {
+            Some(e) => e.2 += n as usize,
+            None => out.push((label, 0, n as usize)),
+        }
+    }
+    for e in &mut out {
+        e.1 = r.labels().iter().filter(|&&l| l == e.0).count();
+    }
+    out
+}
+
+#[test]
+fn each_primitives_pixel_count_is_what_the_label_image_holds() {
+    let scene = demo::bench_scene();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut r = Renderer::new(RGB);
+    pool.install(|| draw(&mut r, &scene.prims, &scene.camera, &scene.lighting, 3));
+    assert_eq!(r.visible_pixels().len(), scene.prims.len());
+    let counts = counts_by_label(&r, &scene.prims);
+    assert!(counts.len() > 5, "the demo scene has many labels");
+    for (label, in_image, counted) in &counts {
+        assert_eq!(in_image, counted, "label {label:#x}");
+    }
+    let drawn = r
+        .labels()
+        .iter()
+        .filter(|&&l| l != Label::Background.pack())
+        .count();
+    let total: u32 = r.visible_pixels().iter().sum();
+    assert_eq!(total as usize, drawn);
+    assert!(drawn > W * H / 2, "the scene fills most of the image");
+
+    // fewer primitives after more: the counts follow, none are left over from before
+    let few = &scene.prims[..3];
+    pool.install(|| draw(&mut r, few, &scene.camera, &scene.lighting, 3));
+    assert_eq!(r.visible_pixels().len(), 3);
+    for (label, in_image, counted) in counts_by_label(&r, few) {
+        assert_eq!(in_image, counted, "label {label:#x}, three primitives");
+    }
+}
+
 #[test]
 fn clipping_partial_views_and_degenerate_primitives_are_handled() {
     let cam = level_camera();
