@@ -51,6 +51,26 @@ pub fn use_main_thread_cpus() -> io::Result<()> {
     Ok(())
 }
 
+/// The CPUs the process's main thread may run on (whose id is the process id), in order: the
+/// set a daemon started under `taskset` or a cgroup keeps to.
+pub fn allowed_cpus() -> io::Result<Vec<usize>> {
+    // SAFETY: cpu_set_t is plain bits, valid zeroed; the call gets its true size and a set
+    // that outlives it; getpid has no preconditions.
+    let set = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        if libc::sched_getaffinity(libc::getpid(), size, &mut set) != 0 {
+            return Err(io::Error::last_os_error());
+        }
+        set
+    };
+    let capacity = 8 * std::mem::size_of::<libc::cpu_set_t>();
+    // SAFETY: CPU_ISSET reads the valid set `set` at an index below its capacity.
+    Ok((0..capacity)
+        .filter(|&cpu| unsafe { libc::CPU_ISSET(cpu, &set) })
+        .collect())
+}
+
 /// The calling thread's scheduling class.
 pub fn is_fifo() -> io::Result<bool> {
     // SAFETY: sched_getscheduler takes a pid (0 = the calling thread) and touches no memory.
@@ -147,6 +167,21 @@ mod tests {
         let text = std::fs::read_to_string(status).unwrap();
         let line = text.lines().find(|l| l.starts_with("Cpus_allowed_list:"));
         line.unwrap().split_whitespace().nth(1).unwrap().to_owned()
+    }
+
+    #[test]
+    fn the_allowed_cpus_are_the_main_threads_list() {
+        let cpus = allowed_cpus().unwrap();
+        assert!(!cpus.is_empty() && cpus.len() <= online_cpus());
+        // /proc writes the list as ranges ("0-1", "0,2-3"); expand it
+        let listed: Vec<usize> = cpus_allowed(&format!("/proc/{}/status", std::process::id()))
+            .split(',')
+            .flat_map(|part| {
+                let (a, b) = part.split_once('-').unwrap_or((part, part));
+                a.parse::<usize>().unwrap()..=b.parse::<usize>().unwrap()
+            })
+            .collect();
+        assert_eq!(cpus, listed);
     }
 
     #[test]

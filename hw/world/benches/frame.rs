@@ -4,8 +4,10 @@
 //! threads. The physics steps between frames (the standing robot, 30 Hz) are not timed; the
 //! copy into shared memory is not included (the frame is an ordinary heap buffer here).
 //!
-//! A plain loop of 600 frames per thread count prints p50/p99 of the wall-clock time and of the
-//! calling thread's on-CPU time with one thread; then criterion measures the same frame.
+//! A plain loop of 600 frames back to back per thread count prints p50/p99 of the wall-clock
+//! time and of the pool's on-CPU time with one thread; a second loop of 300 frames paced as the
+//! daemon paces them (one every 33.3 ms, the pool idle in between) prints the same; then
+//! criterion measures the back-to-back frame. The pool is the daemon's: thread i on CPU i.
 //! `cargo bench -p bica-world --bench frame`
 
 use std::hint::black_box;
@@ -13,11 +15,13 @@ use std::time::Instant;
 
 use bica_shm_types::kinect::FRAME_PERIOD_NS;
 use bica_shm_types::{KinectFrame, WorldTruth};
+use bica_world::render::pool::pinned_pool;
 use bica_world::scene::Scene;
 use bica_world::world::{CameraSide, PhysicsSide, start_positions};
 use criterion::{Criterion, criterion_group};
 
 const FRAMES: usize = 600;
+const PACED_FRAMES: usize = 300;
 const WARM_UP: usize = 10;
 
 /// The embedded scene's two sides, the robot standing and held.
@@ -61,11 +65,9 @@ impl Bench {
     }
 }
 
+/// The world daemon's pool: thread i on the i-th CPU.
 fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("a rayon pool")
+    pinned_pool(threads, "bench-render").expect("a pinned rayon pool")
 }
 
 fn quantiles(mut v: Vec<f64>) -> (f64, f64, f64) {
@@ -74,12 +76,18 @@ fn quantiles(mut v: Vec<f64>) -> (f64, f64, f64) {
     (q(0.5), q(0.99), v[v.len() - 1])
 }
 
-fn timing_loop(threads: usize) {
+fn timing_loop(threads: usize, paced: bool) {
     let mut b = Bench::new();
     let pool = pool(threads);
-    let (mut wall, mut cpu) = (Vec::with_capacity(FRAMES), Vec::with_capacity(FRAMES));
-    for i in 0..FRAMES + WARM_UP {
+    let frames = if paced { PACED_FRAMES } else { FRAMES };
+    let (mut wall, mut cpu) = (Vec::with_capacity(frames), Vec::with_capacity(frames));
+    let mut next = Instant::now();
+    for i in 0..frames + WARM_UP {
         let t = b.advance();
+        if paced {
+            next += std::time::Duration::from_nanos(FRAME_PERIOD_NS);
+            std::thread::sleep(next.saturating_duration_since(Instant::now()));
+        }
         let start = Instant::now();
         let before = pool.install(thread_cpu_ns);
         b.capture(&pool, t);
@@ -93,8 +101,13 @@ fn timing_loop(threads: usize) {
         }
     }
     let (p50, p99, max) = quantiles(wall);
+    let how = if paced {
+        "paced at 30 Hz"
+    } else {
+        "back to back"
+    };
     println!(
-        "camera frame, embedded scene, {threads} thread(s), {FRAMES} frames: p50 {p50:.2} ms, p99 {p99:.2} ms, max {max:.2} ms"
+        "camera frame, embedded scene, {threads} thread(s), {frames} frames {how}: p50 {p50:.2} ms, p99 {p99:.2} ms, max {max:.2} ms"
     );
     if !cpu.is_empty() {
         // with one thread all the work is on the pool's one thread: its time on a CPU, which
@@ -133,8 +146,10 @@ fn bench(c: &mut Criterion) {
 criterion_group!(benches, bench);
 
 fn main() {
-    timing_loop(1);
-    timing_loop(2);
+    for paced in [false, true] {
+        timing_loop(1, paced);
+        timing_loop(2, paced);
+    }
     benches();
     Criterion::default().configure_from_args().final_summary();
 }

@@ -7,6 +7,7 @@
 //! `cargo bench -p bica-world --bench render`
 
 use bica_hw::camera::RGB;
+use bica_world::render::pool::pinned_pool;
 use bica_world::render::{Images, Renderer, demo};
 use criterion::{Criterion, criterion_group};
 use glam::{Affine3A, Quat};
@@ -15,11 +16,9 @@ use std::time::Instant;
 
 const FRAMES: usize = 300;
 
+/// The world daemon's pool: thread i on the i-th CPU.
 fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("a rayon pool")
+    pinned_pool(threads, "bench-render").expect("a pinned rayon pool")
 }
 
 /// The camera turned a little from the scene's, differently each frame.

@@ -9,7 +9,8 @@
 //!   its thread runs SCHED_OTHER. The motor daemon opens its port (`--port world`), which the
 //!   world publishes in its [`WorldStatus`] frame.
 //! - **The camera thread** (SCHED_OTHER, 30 Hz): moves the people on, renders the Kinect's colour
-//!   and depth images with a rayon pool of its own, tracks skeletons, records audio, and
+//!   and depth images with a rayon pool of its own (its thread i pinned to the i-th CPU the
+//!   process may use: see `bica_world::render::pool`), tracks skeletons, records audio, and
 //!   publishes the `KinectFrame` (written in place in shared memory), the `WorldTruth` behind it
 //!   and, a few times a second, the `WorldStatus`. It reads the newest `TaskRequest` (what the
 //!   people are asked to do) and `KinectCommand` (the tilt motor's target).
@@ -34,6 +35,7 @@ use bica_runtime::clock::{now_ns, sleep_until_ns};
 use bica_runtime::{FramePublisher, FrameSubscriber, Ipc, Task, Tick};
 use bica_shm_types::kinect::{FRAME_PERIOD_NS, KinectCommand};
 use bica_shm_types::{KinectFrame, TaskRequest, WorldStatus, WorldTruth};
+use bica_world::render::pool::pinned_pool;
 use bica_world::scene::{Scene, StartPose};
 use bica_world::world::{BodyView, CameraSide, PhysicsSide, SERVOS, start_positions};
 
@@ -90,7 +92,8 @@ pub struct Options {
     /// default: the scene's.
     #[arg(long)]
     pub pose: Option<String>,
-    /// Threads the renderer uses (the machine's other daemons need their CPUs too).
+    /// Threads the renderer uses, thread i on the i-th CPU the process may use (the machine's
+    /// other daemons need their CPUs too).
     #[arg(long, default_value_t = 2)]
     pub render_threads: usize,
 }
@@ -349,11 +352,18 @@ impl CameraLoop {
         threads: usize,
     ) -> anyhow::Result<Self> {
         let ipc = Ipc::new(&config.ipc, name)?;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .thread_name(|i| format!("world-render-{i}"))
-            .build()
-            .context("starting the renderer's threads")?;
+        let pool = match pinned_pool(threads, "world-render") {
+            Ok(pool) => pool,
+            Err(e) => {
+                // a slower frame, not a reason to stop the world
+                tracing::warn!("the renderer's threads run unpinned: {e}");
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .thread_name(|i| format!("world-render-{i}"))
+                    .build()
+                    .context("starting the renderer's threads")?
+            }
+        };
         Ok(Self {
             camera: CameraSide::new(scene).context("building the scene")?,
             exchange,

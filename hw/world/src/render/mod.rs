@@ -19,6 +19,7 @@ pub mod demo;
 pub mod depth;
 mod mesh;
 pub mod pictures;
+pub mod pool;
 mod raster;
 pub mod shade;
 #[cfg(test)]
