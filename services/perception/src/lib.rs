@@ -1,0 +1,12 @@
+//! Perception: what the robot makes of its Kinect's frames (thesis chapter 3 and 4.2.1).
+//!
+//! The stages follow the thesis's data flow, each a module of plain functions and small state
+//! that the daemon runs once per 33 ms frame, into buffers sized at start:
+//! - [`thalamus`] (3.3.1): the colour map in HSV, depth as metres and 3-D points registered to
+//!   the colour image, the skeleton projected onto the image with its joint angles, the robot's
+//!   own joint angles from its servos.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod thalamus;

@@ -1,0 +1,163 @@
+//! The colour map: each pixel's hue, saturation and value (thesis 3.3.1, "colour map is obtained
+//! by HSV conversion").
+//!
+//! Hue is kept in 2-degree steps, 0..=179, so that it fits a byte (0 red, 30 yellow, 60 green,
+//! 90 cyan, 120 blue, 150 magenta); saturation and value are 0..=255. A grey pixel (saturation 0)
+//! has hue 0. The thresholds of the visual cortex read these planes.
+
+/// Hue steps in a full turn: a hue of `HUE_STEPS` would be 360 degrees.
+pub const HUE_STEPS: u16 = 180;
+
+/// One pixel: `[hue, saturation, value]`.
+pub fn rgb_to_hsv(r: u8, g: u8, b: u8) -> [u8; 3] {
+    let max = r.max(g).max(b);
+    let min = r.min(g).min(b);
+    let delta = i32::from(max - min);
+    if delta == 0 {
+        return [0, 0, max];
+    }
+    let m = i32::from(max);
+    let s = (delta * 255 + m / 2) / m;
+    let (ri, gi, bi) = (i32::from(r), i32::from(g), i32::from(b));
+    // the sixth of the turn the brightest channel starts (in steps), and how far past it
+    let (base, num) = if max == r {
+        (0, gi - bi)
+    } else if max == g {
+        (60, bi - ri)
+    } else {
+        (120, ri - gi)
+    };
+    // rounded to the nearest step, then wrapped into 0..180
+    let steps = base * 2 * delta + num * 60;
+    let h = (steps + delta).div_euclid(2 * delta);
+    [h.rem_euclid(i32::from(HUE_STEPS)) as u8, s as u8, max]
+}
+
+/// The colour map of one image: three planes of `width * height` bytes.
+pub struct HsvImage {
+    /// Image width in pixels.
+    pub width: usize,
+    /// Image height in pixels.
+    pub height: usize,
+    /// Hue, 2-degree steps (0..=179).
+    pub hue: Vec<u8>,
+    /// Saturation, 0..=255.
+    pub saturation: Vec<u8>,
+    /// Value (the brightest channel), 0..=255.
+    pub value: Vec<u8>,
+}
+
+impl HsvImage {
+    /// A map for images of this size, all black.
+    pub fn new(width: usize, height: usize) -> Self {
+        let n = width * height;
+        Self {
+            width,
+            height,
+            hue: vec![0; n],
+            saturation: vec![0; n],
+            value: vec![0; n],
+        }
+    }
+
+    /// Converts `rgb` (packed R, G, B bytes, row-major, this map's size), allocating nothing.
+    ///
+    /// # Errors
+    /// The buffer's length when it is not `width * height * 3` bytes.
+    pub fn convert(&mut self, rgb: &[u8]) -> Result<(), usize> {
+        if rgb.len() != self.hue.len() * 3 {
+            return Err(rgb.len());
+        }
+        let planes = self
+            .hue
+            .iter_mut()
+            .zip(self.saturation.iter_mut())
+            .zip(self.value.iter_mut());
+        for (((h, s), v), px) in planes.zip(rgb.chunks_exact(3)) {
+            [*h, *s, *v] = rgb_to_hsv(px[0], px[1], px[2]);
+        }
+        Ok(())
+    }
+
+    /// The pixel at column `u`, row `v`: `[hue, saturation, value]`.
+    pub fn at(&self, u: usize, v: usize) -> [u8; 3] {
+        let i = v * self.width + u;
+        [self.hue[i], self.saturation[i], self.value[i]]
+    }
+}
+
+/// Whether hue `h` lies in the arc from `from` to `to` (both included, 2-degree steps), going up
+/// and wrapping past 179: (170, 5) holds 170..=179 and 0..=5.
+pub fn hue_in(h: u8, from: u8, to: u8) -> bool {
+    if from <= to {
+        (from..=to).contains(&h)
+    } else {
+        h >= from || h <= to
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn primaries_and_secondaries_land_on_their_hues() {
+        // worked out by hand: hue degrees / 2, s = (max - min) / max * 255, v = max
+        assert_eq!(rgb_to_hsv(255, 0, 0), [0, 255, 255]);
+        assert_eq!(rgb_to_hsv(255, 255, 0), [30, 255, 255]);
+        assert_eq!(rgb_to_hsv(0, 255, 0), [60, 255, 255]);
+        assert_eq!(rgb_to_hsv(0, 255, 255), [90, 255, 255]);
+        assert_eq!(rgb_to_hsv(0, 0, 255), [120, 255, 255]);
+        assert_eq!(rgb_to_hsv(255, 0, 255), [150, 255, 255]);
+    }
+
+    #[test]
+    fn mixed_colours_by_hand() {
+        // orange (255, 128, 0): hue 60 * 128/255 = 30.1 degrees -> 15 steps
+        assert_eq!(rgb_to_hsv(255, 128, 0), [15, 255, 255]);
+        // a dull red (200, 50, 50): s = 150/200 * 255 = 191.25 -> 191, hue 0
+        assert_eq!(rgb_to_hsv(200, 50, 50), [0, 191, 200]);
+        // a pinkish red just below 360 degrees (255, 0, 20): 360 - 60 * 20/255 = 355.3 -> 177.6
+        // steps -> 178
+        assert_eq!(rgb_to_hsv(255, 0, 20), [178, 255, 255]);
+        // a violet (100, 0, 200): 240 + 60 * 100/200 = 270 degrees -> 135
+        assert_eq!(rgb_to_hsv(100, 0, 200), [135, 255, 200]);
+        // a red at 359.9 degrees rounds up to 180 steps and wraps to 0
+        assert_eq!(rgb_to_hsv(255, 0, 1)[0], 0);
+    }
+
+    #[test]
+    fn greys_have_no_saturation() {
+        assert_eq!(rgb_to_hsv(0, 0, 0), [0, 0, 0]);
+        assert_eq!(rgb_to_hsv(128, 128, 128), [0, 0, 128]);
+        assert_eq!(rgb_to_hsv(255, 255, 255), [0, 0, 255]);
+    }
+
+    #[test]
+    fn every_colour_gives_a_hue_in_range() {
+        for r in (0..=255).step_by(5) {
+            for g in (0..=255).step_by(5) {
+                for b in (0..=255).step_by(5) {
+                    let [h, _, v] = rgb_to_hsv(r, g, b);
+                    assert!(u16::from(h) < HUE_STEPS, "{r} {g} {b}");
+                    assert_eq!(v, r.max(g).max(b));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_image_converts_pixel_by_pixel_and_refuses_a_wrong_size() {
+        let mut map = HsvImage::new(2, 1);
+        map.convert(&[0, 0, 255, 255, 255, 0]).unwrap();
+        assert_eq!(map.at(0, 0), [120, 255, 255]);
+        assert_eq!(map.at(1, 0), [30, 255, 255]);
+        assert_eq!(map.convert(&[0; 5]), Err(5));
+    }
+
+    #[test]
+    fn a_hue_arc_may_wrap_past_red() {
+        assert!(hue_in(175, 170, 5) && hue_in(3, 170, 5) && !hue_in(90, 170, 5));
+        assert!(hue_in(60, 50, 70) && !hue_in(71, 50, 70));
+    }
+}
