@@ -5,8 +5,11 @@
 //! - [`thalamus`] (3.3.1): the colour map in HSV, depth as metres and 3-D points registered to
 //!   the colour image, the skeleton projected onto the image with its joint angles, the robot's
 //!   own joint angles from its servos.
+//! - [`visual_cortex`] (3.3.2.1): the table top found from depth, the colour map thresholded
+//!   inside it, blobs, and the objects with their colour, shape and location features.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod thalamus;
+pub mod visual_cortex;

@@ -1,0 +1,219 @@
+//! The visual cortex (thesis 3.3.2.1, Fig 3.3): from the thalamus's colour map and depth to the
+//! objects on the table and their features.
+//!
+//! The cascade, per frame:
+//! 1. **The region of interest** ([`table`]): the table top found from depth and gravity.
+//! 2. **Threshold** ([`mask`]): a pixel is set where the colour map is saturated and bright
+//!    enough (the blocks are strongly coloured; the table, the skin and the room are not) and its
+//!    point lies above the table top, over its footprint, lower than the tallest block. Then an
+//!    opening removes specks.
+//! 3. **Blob analysis** ([`blobs`]): the connected components.
+//! 4. **Valid objects**: blobs of a plausible size, with their features:
+//!    - colour `[r, g, b]`: the blob's mean colour divided by its brightest channel, so the
+//!      light's level cancels and its colour remains (the classifier learns the rest);
+//!    - shape `[dx, dy, dx/dy]`: the bounding box's width and height in metres at the blob's
+//!      depth (pixels times depth over the focal length), so a block's size does not change
+//!      with its distance; and its fill (pixels over the box's area), which tells a cube from
+//!      a cylinder or a ball when their boxes agree;
+//!    - location: the centroid in the image, its 3-D point (the mean of its pixels' points) in
+//!      skeleton space, and where it stands on the table (along the camera's forward direction
+//!      and across).
+
+pub mod blobs;
+pub mod mask;
+pub mod table;
+
+use bica_hw::camera::Intrinsics;
+use glam::{Vec2, Vec3};
+
+use crate::thalamus::depth::DepthImage;
+use crate::thalamus::hsv::HsvImage;
+use blobs::Blobs;
+use mask::Mask;
+use table::Table;
+
+/// The cascade's thresholds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VisualSettings {
+    /// Least saturation of an object's pixel (0-255).
+    pub min_saturation: u8,
+    /// Least value (brightness) of an object's pixel (0-255).
+    pub min_value: u8,
+    /// An object's pixel lies at least this far above the table top (metres): the top's depth
+    /// noise stays below it.
+    pub min_above_m: f32,
+    /// ... and at most this far (metres): taller things are not blocks (a hand, a sleeve).
+    pub max_above_m: f32,
+    /// How far past the footprint's edges an object may reach (metres).
+    pub margin_m: f32,
+    /// Fewest pixels of an object.
+    pub min_pixels: u32,
+    /// Most pixels of an object (a block near the camera fills a few thousand).
+    pub max_pixels: u32,
+}
+
+impl Default for VisualSettings {
+    fn default() -> Self {
+        Self {
+            min_saturation: 110,
+            min_value: 40,
+            min_above_m: 0.006,
+            max_above_m: 0.12,
+            margin_m: 0.02,
+            min_pixels: 40,
+            max_pixels: 20_000,
+        }
+    }
+}
+
+/// One object found on the table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Object {
+    /// Its blob's label in the last labelling.
+    pub label: u32,
+    /// Pixels.
+    pub pixels: u32,
+    /// Mean colour over the brightest channel's mean: `[r, g, b]`, the largest 1.
+    pub colour: [f32; 3],
+    /// Mean colour, 0..1 per channel.
+    pub mean_rgb: [f32; 3],
+    /// Bounding box width and height (metres) and their ratio.
+    pub shape: [f32; 3],
+    /// Pixels over the bounding box's area.
+    pub fill: f32,
+    /// Bounding box: left, top, right, bottom (pixels, inclusive).
+    pub bbox: [u32; 4],
+    /// Centroid, pixel-centre coordinates.
+    pub centroid: Vec2,
+    /// The mean of its pixels' points, skeleton space.
+    pub position: Vec3,
+    /// Where it stands on the table: along the camera's forward direction, and across (to the
+    /// camera's left), metres.
+    pub on_table: Vec2,
+}
+
+/// Per blob, the sums its features come from.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sums {
+    rgb: [u64; 3],
+    point: [f64; 3],
+    points: u32,
+}
+
+/// The visual cortex's buffers.
+pub struct VisualCortex {
+    settings: VisualSettings,
+    intrinsics: Intrinsics,
+    /// The thresholded, opened mask of the last frame.
+    pub mask: Mask,
+    /// The last frame's blobs.
+    pub blobs: Blobs,
+    sums: Vec<Sums>,
+    objects: Vec<Object>,
+}
+
+impl VisualCortex {
+    /// A visual cortex for images from a camera with these intrinsics.
+    pub fn new(intrinsics: Intrinsics, settings: VisualSettings) -> Self {
+        let (w, h) = (intrinsics.width, intrinsics.height);
+        Self {
+            settings,
+            intrinsics,
+            mask: Mask::new(w, h),
+            blobs: Blobs::new(w, h),
+            sums: Vec::with_capacity(w * h / 2 + 2),
+            objects: Vec::with_capacity(w * h / 2 + 2),
+        }
+    }
+
+    /// The objects of the last frame, largest first.
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
+    }
+
+    /// Finds the objects on `table` in one frame: its colour image (`rgb`, packed bytes), the
+    /// colour map and the depth made from it.
+    ///
+    /// # Panics
+    /// If the images are not the size this cortex was made for (a programming error).
+    pub fn see(
+        &mut self,
+        rgb: &[u8],
+        hsv: &HsvImage,
+        depth: &DepthImage,
+        table: &Table,
+    ) -> &[Object] {
+        let s = self.settings;
+        let w = self.intrinsics.width;
+        assert_eq!(
+            rgb.len(),
+            self.mask.bits.len() * 3,
+            "the colour image's size"
+        );
+        for (i, bit) in self.mask.bits.iter_mut().enumerate() {
+            let coloured = hsv.saturation[i] >= s.min_saturation && hsv.value[i] >= s.min_value;
+            *bit = u8::from(
+                coloured
+                    && depth.point(i % w, i / w).is_some_and(|p| {
+                        let above = table.above(p);
+                        above >= s.min_above_m
+                            && above <= s.max_above_m
+                            && table.over(p, s.margin_m)
+                    }),
+            );
+        }
+        self.mask.open();
+        self.blobs.label(&self.mask);
+        let n = self.blobs.blobs().len();
+        self.sums.clear();
+        self.sums.resize(n + 1, Sums::default());
+        for (i, &l) in self.blobs.labels.iter().enumerate() {
+            if l == blobs::UNLABELLED {
+                continue;
+            }
+            let sum = &mut self.sums[l as usize];
+            for (k, c) in sum.rgb.iter_mut().enumerate() {
+                *c += u64::from(rgb[i * 3 + k]);
+            }
+            if let Some(p) = depth.point(i % w, i / w) {
+                for (k, c) in sum.point.iter_mut().enumerate() {
+                    *c += f64::from(p[k]);
+                }
+                sum.points += 1;
+            }
+        }
+        self.objects.clear();
+        for b in self.blobs.blobs() {
+            let sum = self.sums[b.label as usize];
+            if b.area < s.min_pixels || b.area > s.max_pixels || sum.points == 0 {
+                continue;
+            }
+            let mean_rgb = sum
+                .rgb
+                .map(|c| (c as f64 / f64::from(b.area) / 255.0) as f32);
+            let top = mean_rgb[0].max(mean_rgb[1]).max(mean_rgb[2]).max(1e-6);
+            let position = Vec3::from_array(sum.point.map(|c| (c / f64::from(sum.points)) as f32));
+            let (dx, dy) = (
+                b.width() as f32 * position.z / self.intrinsics.fx,
+                b.height() as f32 * position.z / self.intrinsics.fy,
+            );
+            let (cx, cy) = b.centroid();
+            self.objects.push(Object {
+                label: b.label,
+                pixels: b.area,
+                colour: mean_rgb.map(|c| c / top),
+                mean_rgb,
+                shape: [dx, dy, dx / dy],
+                fill: b.area as f32 / (b.width() * b.height()) as f32,
+                bbox: [b.x.0, b.y.0, b.x.1, b.y.1],
+                centroid: Vec2::new(cx, cy),
+                position,
+                on_table: Vec2::new(position.dot(table.forward), position.dot(table.left)),
+            });
+        }
+        // largest first, ties by label: the same order for the same frame
+        self.objects
+            .sort_unstable_by(|a, b| b.pixels.cmp(&a.pixels).then(a.label.cmp(&b.label)));
+        &self.objects
+    }
+}
