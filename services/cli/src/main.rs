@@ -24,6 +24,7 @@ mod dxl_cmd;
 mod limbic_cmd;
 mod motor_cmd;
 mod neural_cmd;
+mod perception_cmd;
 mod world_cmd;
 
 #[derive(Debug, Parser)]
@@ -68,6 +69,11 @@ enum Command {
     World {
         #[command(subcommand)]
         command: world_cmd::WorldCommand,
+    },
+    /// Perception offline: labelled samples of the table's blocks from the simulated world.
+    Perception {
+        #[command(subcommand)]
+        command: perception_cmd::PerceptionCommand,
     },
     /// Simulated hardware, standalone: a virtual AX-12A servo bus.
     Sim {
@@ -212,6 +218,10 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::World { command } => {
             let config = load_config(cli.config.as_deref())?;
             world_cmd::run_world(&config, command)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Perception { command } => {
+            perception_cmd::run(command)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Sim { command } => {

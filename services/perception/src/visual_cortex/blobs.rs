@@ -100,6 +100,15 @@ impl Blobs {
     /// # Panics
     /// If `mask` is not the size these buffers were made for (a programming error).
     pub fn label(&mut self, mask: &Mask) {
+        self.label_by(mask, |_, _| true);
+    }
+
+    /// Labels `mask`'s connected components, two neighbouring set pixels (their indices) being
+    /// connected only where `joined` says so: a depth edge between two touching blocks, say.
+    ///
+    /// # Panics
+    /// If `mask` is not the size these buffers were made for (a programming error).
+    pub fn label_by(&mut self, mask: &Mask, joined: impl Fn(usize, usize) -> bool) {
         let w = self.width;
         assert_eq!(mask.bits.len(), self.labels.len(), "the mask's size");
         self.parent.clear();
@@ -112,8 +121,8 @@ impl Blobs {
             let (x, y) = (i % w, i / w);
             // the neighbours already visited: left, and the three above
             let mut found = UNLABELLED;
-            let mut take = |l: u32, parent: &mut Vec<u32>| {
-                if l != UNLABELLED {
+            let mut take = |j: usize, l: u32, parent: &mut Vec<u32>| {
+                if l != UNLABELLED && joined(j, i) {
                     found = if found == UNLABELLED {
                         Self::root(parent, l)
                     } else {
@@ -122,16 +131,16 @@ impl Blobs {
                 }
             };
             if x > 0 {
-                take(self.labels[i - 1], &mut self.parent);
+                take(i - 1, self.labels[i - 1], &mut self.parent);
             }
             if y > 0 {
                 let above = i - w;
                 if x > 0 {
-                    take(self.labels[above - 1], &mut self.parent);
+                    take(above - 1, self.labels[above - 1], &mut self.parent);
                 }
-                take(self.labels[above], &mut self.parent);
+                take(above, self.labels[above], &mut self.parent);
                 if x + 1 < w {
-                    take(self.labels[above + 1], &mut self.parent);
+                    take(above + 1, self.labels[above + 1], &mut self.parent);
                 }
             }
             self.labels[i] = if found == UNLABELLED {
@@ -258,6 +267,17 @@ mod tests {
                 assert_eq!(blob.area, areas[blob.label as usize]);
             }
         }
+    }
+
+    #[test]
+    fn a_cut_between_neighbours_splits_a_blob() {
+        // one 4x3 rectangle; pixels left of column 2 and from column 2 on are never joined
+        let m = mask(&["####", "####", "####"]);
+        let mut b = Blobs::new(4, 3);
+        b.label_by(&m, |a, c| (a % 4 < 2) == (c % 4 < 2));
+        assert_eq!(b.blobs().len(), 2);
+        assert_eq!((b.blobs()[0].x, b.blobs()[1].x), ((0, 1), (2, 3)));
+        assert_eq!((b.blobs()[0].area, b.blobs()[1].area), (6, 6));
     }
 
     #[test]
