@@ -8,6 +8,9 @@ use clap::Subcommand;
 use rayon::prelude::*;
 
 use bica_perception::dataset::{self, Collector, Sample, Tally};
+use bica_perception::temporal::mlp::{Mlp, Training};
+use bica_perception::temporal::models::{self, Models};
+use bica_shm_types::task::{Colour, Shape};
 
 #[derive(Debug, Subcommand)]
 pub enum PerceptionCommand {
@@ -29,6 +32,26 @@ pub enum PerceptionCommand {
         #[arg(long, value_delimiter = ',', default_value = "15,45")]
         frames: Vec<u32>,
     },
+    /// Train the temporal lobe's colour and shape networks (one hidden layer of 10, SGD with
+    /// momentum) on a dataset, holding out a share of its scenes to report their accuracy on,
+    /// and write the models file the daemon loads.
+    Train {
+        /// The dataset (CSV from `bica perception dataset`).
+        #[arg(long, value_name = "FILE")]
+        data: PathBuf,
+        /// The models file to write (private to you; replaced if it exists).
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+        /// The share of the scenes held out of training (0 to 0.9).
+        #[arg(long, default_value_t = 0.3)]
+        held_out: f64,
+        /// Passes over the training samples.
+        #[arg(long, default_value_t = 200)]
+        epochs: usize,
+        /// The seed of the split, the starting weights and the samples' order.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
 }
 
 pub fn run(command: PerceptionCommand) -> anyhow::Result<()> {
@@ -39,7 +62,105 @@ pub fn run(command: PerceptionCommand) -> anyhow::Result<()> {
             first_seed,
             frames,
         } => collect(&out, scenes, first_seed, frames),
+        PerceptionCommand::Train {
+            data,
+            out,
+            held_out,
+            epochs,
+            seed,
+        } => train(&data, &out, held_out, epochs, seed),
     }
+}
+
+/// The samples of a dataset file.
+fn read_dataset(path: &std::path::Path) -> anyhow::Result<Vec<Sample>> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading the dataset {}", path.display()))?;
+    let samples = dataset::from_csv(&path.display().to_string(), &text)?;
+    anyhow::ensure!(!samples.is_empty(), "{}: no samples", path.display());
+    Ok(samples)
+}
+
+/// The scenes of `samples` split by a seeded shuffle: (training, held out).
+fn split(samples: &[Sample], held_out: f64, seed: u64) -> (Vec<&Sample>, Vec<&Sample>) {
+    use rand::SeedableRng;
+    use rand::seq::SliceRandom;
+    let mut scenes: Vec<u64> = samples.iter().map(|s| s.scene).collect();
+    scenes.sort_unstable();
+    scenes.dedup();
+    scenes.shuffle(&mut rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed));
+    let cut = ((scenes.len() as f64) * held_out).round() as usize;
+    let test: std::collections::HashSet<u64> = scenes[..cut].iter().copied().collect();
+    samples.iter().partition(|s| !test.contains(&s.scene))
+}
+
+fn train(
+    data: &std::path::Path,
+    out: &std::path::Path,
+    held_out: f64,
+    epochs: usize,
+    seed: u64,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        (0.0..=0.9).contains(&held_out),
+        "--held-out must be 0 to 0.9, got {held_out}"
+    );
+    anyhow::ensure!(
+        (1..=100_000).contains(&epochs),
+        "--epochs must be 1 to 100000"
+    );
+    let samples = read_dataset(data)?;
+    let (train, test) = split(&samples, held_out, seed);
+    anyhow::ensure!(
+        !train.is_empty(),
+        "no training samples are left after the split"
+    );
+    let t = Training {
+        epochs,
+        seed,
+        ..Training::default()
+    };
+    let colour_y = |s: &Sample| s.colour.id() as usize;
+    let shape_y = |s: &Sample| s.shape.id() as usize;
+    let fit = |name: &str, x: fn(&Sample) -> Vec<f32>, y: &dyn Fn(&Sample) -> usize, k: usize| {
+        let xs: Vec<Vec<f32>> = train.iter().map(|s| x(s)).collect();
+        let ys: Vec<usize> = train.iter().map(|s| y(s)).collect();
+        let (m, losses) =
+            Mlp::train(&xs, &ys, k, &t).with_context(|| format!("training the {name} network"))?;
+        let acc = |set: &[&Sample]| {
+            let right = set.iter().filter(|s| m.classify(&x(s)).0 == y(s)).count();
+            right as f64 / set.len().max(1) as f64
+        };
+        eprintln!(
+            "perception train: {name}: loss {:.3} -> {:.3}; right on {:.1}% of {} training and {:.1}% of {} held-out samples",
+            losses.first().copied().unwrap_or(0.0),
+            losses.last().copied().unwrap_or(0.0),
+            100.0 * acc(&train),
+            train.len(),
+            100.0 * acc(&test),
+            test.len()
+        );
+        anyhow::Ok(m)
+    };
+    let colour = fit(
+        "colour",
+        models::sample_colour,
+        &colour_y,
+        Colour::ALL.len(),
+    )?;
+    let shape = fit("shape", models::sample_shape, &shape_y, Shape::ALL.len())?;
+    let trained = format!(
+        "bica perception train: {} samples of {} ({} held out by scene), {epochs} epochs, seed {seed}",
+        train.len(),
+        data.file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+        test.len()
+    );
+    let m = Models::new(colour, shape, trained);
+    bica_os::fs::write_private_atomically(out, m.to_toml().as_bytes())
+        .with_context(|| format!("writing {}", out.display()))?;
+    eprintln!("perception train: models written to {}", out.display());
+    Ok(())
 }
 
 fn collect(

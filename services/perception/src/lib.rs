@@ -7,11 +7,13 @@
 //!   own joint angles from its servos.
 //! - [`visual_cortex`] (3.3.2.1): the table top found from depth, the colour map thresholded
 //!   inside it, blobs, and the objects with their colour, shape and location features.
+//! - [`temporal`] (3.3.2.3): the colour and shape classifiers.
 //! - [`dataset`]: labelled objects from the simulated world, for the temporal lobe's models.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod dataset;
+pub mod temporal;
 pub mod thalamus;
 pub mod visual_cortex;
