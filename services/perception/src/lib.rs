@@ -8,12 +8,17 @@
 //! - [`visual_cortex`] (3.3.2.1): the table top found from depth, the colour map thresholded
 //!   inside it, blobs, and the objects with their colour, shape and location features.
 //! - [`temporal`] (3.3.2.3): the colour and shape classifiers.
+//! - [`parietal`] (3.3.2.2): where the human points: the pointing arm's ray, the place it meets
+//!   the table, the object standing there.
+//! - [`attention`] (3.3.3): the pointing error (eq 3.3) and the windowed performance (eq 3.4).
 //! - [`dataset`]: labelled objects from the simulated world, for the temporal lobe's models.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod attention;
 pub mod dataset;
+pub mod parietal;
 pub mod temporal;
 pub mod thalamus;
 pub mod visual_cortex;

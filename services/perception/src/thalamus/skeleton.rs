@@ -4,7 +4,8 @@
 //!
 //! Angles are in degrees, from the joints' skeleton-space positions:
 //! - **shoulder**: between the upper arm (shoulder to elbow) and the torso's downward direction
-//!   (shoulder centre to hip centre): 0 hanging, 90 held out, 180 raised straight up;
+//!   (shoulder centre to hip centre, or to the spine when the hips are not tracked): 0
+//!   hanging, 90 held out, 180 raised straight up;
 //! - **elbow**: the inner angle between the upper arm and the forearm (elbow to wrist): 180
 //!   straight, smaller as it bends;
 //! - **hip**: between the thigh (hip to knee) and the torso's downward direction: 0 standing,
@@ -64,8 +65,15 @@ fn inner(a: Vec3, at: Vec3, b: Vec3) -> Option<f32> {
 /// The posture of a skeleton, from its tracked joints.
 pub fn posture(s: &Skeleton) -> Posture {
     use JointId::*;
-    let down = match (tracked(s, ShoulderCenter), tracked(s, HipCenter)) {
-        (Some(top), Some(hip)) => Some(hip - top),
+    // the torso's downward direction: to the hip centre, or to the spine where a table hides
+    // the hips and the tracker only infers them
+    let down = match (
+        tracked(s, ShoulderCenter),
+        tracked(s, HipCenter),
+        tracked(s, Spine),
+    ) {
+        (Some(top), Some(hip), _) => Some(hip - top),
+        (Some(top), None, Some(spine)) => Some(spine - top),
         _ => None,
     };
     let limb = |root: JointId, mid: JointId, end: JointId| {
@@ -209,12 +217,18 @@ mod tests {
         s.joints[JointId::HipCenter as usize].state = tracking::NOT_TRACKED;
         let p = posture(&s);
         assert_eq!(p.elbow[0], None, "the elbow is only inferred");
-        assert_eq!(
-            p.shoulder,
-            [None, None],
-            "no torso direction without the hip centre"
+        assert_eq!(p.shoulder[0], None, "no upper arm without the elbow");
+        assert!(
+            close(p.shoulder[1], 0.0),
+            "the spine gives the torso's direction"
         );
         assert!(close(p.elbow[1], 180.0));
+        s.joints[JointId::Spine as usize].state = tracking::INFERRED;
+        assert_eq!(
+            posture(&s).shoulder,
+            [None, None],
+            "no torso without hips or spine"
+        );
         // a NaN from a bad frame is no joint either
         s.joints[JointId::WristRight as usize].position = [f32::NAN, 0.0, 2.0];
         assert_eq!(posture(&s).elbow[1], None);
