@@ -11,6 +11,7 @@
 //! - [`parietal`] (3.3.2.2): where the human points: the pointing arm's ray, the place it meets
 //!   the table, the object standing there.
 //! - [`attention`] (3.3.3): the pointing error (eq 3.3) and the windowed performance (eq 3.4).
+//! - [`pipeline`]: one frame through all of the above, allocation-free.
 //! - [`dataset`]: labelled objects from the simulated world, for the temporal lobe's models.
 
 #![forbid(unsafe_code)]
@@ -19,6 +20,7 @@
 pub mod attention;
 pub mod dataset;
 pub mod parietal;
+pub mod pipeline;
 pub mod temporal;
 pub mod thalamus;
 pub mod visual_cortex;
