@@ -1,28 +1,20 @@
 //! The parietal lobe on the simulated world: the child, asked to point at a block, is seen
 //! pointing at that block.
 
-use bica_hw::camera::RGB;
-use bica_perception::parietal::{pointed_object, pointing};
-use bica_perception::thalamus::depth::DepthImage;
-use bica_perception::thalamus::hsv::HsvImage;
-use bica_perception::visual_cortex::table::{TableFinder, TableSearch};
-use bica_perception::visual_cortex::{VisualCortex, VisualSettings};
-use bica_shm_types::kinect::tracking;
+use bica_perception::pipeline::Pipeline;
+use bica_perception::temporal::models::Models;
+use bica_perception::visual_cortex::Object;
 use bica_shm_types::task::{Asker, Game, Gesture};
 use bica_shm_types::{KinectFrame, TaskRequest, WorldTruth};
 use bica_world::scene::Scene;
 use bica_world::world::World;
-use glam::{Vec2, Vec3};
+use glam::Vec2;
 
 /// Frames (30 Hz) to wait for the child to answer.
 const PATIENCE: usize = 30 * 20;
 
 /// The index among `objects` of the one over block `k`'s projected centre.
-fn object_of_block(
-    objects: &[bica_perception::visual_cortex::Object],
-    truth: &WorldTruth,
-    k: usize,
-) -> Option<usize> {
+fn object_of_block(objects: &[Object], truth: &WorldTruth, k: usize) -> Option<usize> {
     let at = Vec2::from_array(truth.objects[k].pixel);
     objects
         .iter()
@@ -38,6 +30,7 @@ fn object_of_block(
 
 #[test]
 fn the_child_asked_to_point_at_a_block_points_at_it() {
+    let mut pipeline = Pipeline::new(Models::embedded().unwrap());
     let mut pointed_right = 0;
     let mut asked = 0;
     for (seed, block) in [(1u64, 0usize), (2, 2), (3, 1), (4, 3)] {
@@ -68,22 +61,17 @@ fn the_child_asked_to_point_at_a_block_points_at_it() {
             continue;
         }
         asked += 1;
-        let mut hsv = HsvImage::new(RGB.width, RGB.height);
-        hsv.convert(&frame.rgb).unwrap();
-        let mut depth = DepthImage::new(RGB);
-        depth.convert(&frame.depth).unwrap();
-        let table = TableFinder::new(TableSearch::default())
-            .find(&depth, Vec3::from_array(frame.accel))
-            .unwrap();
-        let mut cortex = VisualCortex::new(RGB, VisualSettings::default());
-        let objects = cortex.see(&frame.rgb, &hsv, &depth, &table).to_vec();
-        let skeleton = frame.skeletons[..frame.skeleton_count as usize]
+        // the whole pipeline: the first tracked person's arm, the objects it found
+        let sight = pipeline.see(&frame).unwrap();
+        assert!(sight.table.is_ok(), "seed {seed}: no table");
+        let objects: Vec<Object> = sight.objects[..sight.count]
             .iter()
-            .find(|s| s.state == tracking::TRACKED)
-            .expect("the child is tracked");
-        let p = pointing(skeleton, &table).expect("an arm points");
+            .flatten()
+            .map(|s| s.object)
+            .collect();
+        let p = sight.pointing.expect("an arm points");
         let want = object_of_block(&objects, &truth, block).expect("the block is seen");
-        let got = pointed_object(&p, &objects, 0.1);
+        let got = sight.pointed;
         if got == Some(want) {
             pointed_right += 1;
         } else {

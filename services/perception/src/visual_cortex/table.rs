@@ -255,11 +255,7 @@ impl TableFinder {
         // points on the plane satisfy p.up - a p.forward - b p.left = c
         let normal = plane.up.as_dvec3() - a * plane.forward.as_dvec3() - b * plane.left.as_dvec3();
         let len = normal.length();
-        let up = (normal / len).as_vec3();
-        let mut fitted = Plane::level(up, (c / len) as f32)?;
-        // keep the top's height along the new up exact for the points the fit was made from
-        fitted.height = (c / len) as f32;
-        Some(fitted)
+        Plane::level((normal / len).as_vec3(), (c / len) as f32)
     }
 }
 
