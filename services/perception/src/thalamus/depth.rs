@@ -16,6 +16,28 @@ pub struct DepthImage {
     table: Vec<f32>,
     /// Metres per pixel, row-major; 0 for no reading.
     pub z: Vec<f32>,
+    /// Per column, the point's x over its depth: `(cx - u - 0.5) / fx`. The ray through a pixel
+    /// is fixed by the camera, so a point costs two multiplications, not two divisions.
+    ray_x: Vec<f32>,
+    /// Per row, the point's y over its depth.
+    ray_y: Vec<f32>,
+}
+
+/// One row of a depth image, to place its pixels' points.
+#[derive(Clone, Copy)]
+pub struct Row<'a> {
+    z: &'a [f32],
+    ray_x: &'a [f32],
+    ray_y: f32,
+}
+
+impl Row<'_> {
+    /// The point behind column `u` of this row, or `None` without a reading (or past the row).
+    #[inline]
+    pub fn point(&self, u: usize) -> Option<Vec3> {
+        let z = *self.z.get(u)?;
+        (z > 0.0).then(|| Vec3::new(self.ray_x[u] * z, self.ray_y * z, z))
+    }
 }
 
 impl DepthImage {
@@ -24,10 +46,17 @@ impl DepthImage {
         let table = (0..RAW_VALUES as u16)
             .map(|raw| camera::raw_to_metres(raw).unwrap_or(0.0))
             .collect();
+        let i = intrinsics;
         Self {
             intrinsics,
             table,
-            z: vec![0.0; intrinsics.width * intrinsics.height],
+            z: vec![0.0; i.width * i.height],
+            ray_x: (0..i.width)
+                .map(|u| (i.cx - (u as f32 + 0.5)) / i.fx)
+                .collect(),
+            ray_y: (0..i.height)
+                .map(|v| (i.cy - (v as f32 + 0.5)) / i.fy)
+                .collect(),
         }
     }
 
@@ -62,8 +91,21 @@ impl DepthImage {
 
     /// The skeleton-space point behind pixel (u, v) (its centre), or `None` without a reading.
     pub fn point(&self, u: usize, v: usize) -> Option<Vec3> {
-        let z = self.metres(u, v)?;
-        Some(self.intrinsics.unproject(u as f32 + 0.5, v as f32 + 0.5, z))
+        if u >= self.intrinsics.width {
+            return None;
+        }
+        self.row(v)?.point(u)
+    }
+
+    /// Row `v`, to place its points one after another, or `None` past the image.
+    #[inline]
+    pub fn row(&self, v: usize) -> Option<Row<'_>> {
+        let w = self.intrinsics.width;
+        Some(Row {
+            z: self.z.get(v * w..(v + 1) * w)?,
+            ray_x: &self.ray_x,
+            ray_y: *self.ray_y.get(v)?,
+        })
     }
 }
 
@@ -108,5 +150,38 @@ mod tests {
         // and it projects back onto the pixel's centre
         let px = RGB.project(p).unwrap();
         assert!((px.x - 100.5).abs() < 1e-3 && (px.y - 400.5).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_rows_points_are_the_cameras_unprojection() {
+        let mut d = DepthImage::new(RGB);
+        let raw: Vec<u16> = (0..RGB.width * RGB.height)
+            .map(|i| {
+                if i % 7 == 0 {
+                    camera::NO_READING
+                } else {
+                    600 + (i % 300) as u16
+                }
+            })
+            .collect();
+        d.convert(&raw).unwrap();
+        for v in (0..RGB.height).step_by(13) {
+            let row = d.row(v).unwrap();
+            for u in (0..RGB.width).step_by(11) {
+                let i = v * RGB.width + u;
+                match camera::raw_to_metres(raw[i]) {
+                    None => assert_eq!(row.point(u), None, "{u} {v}"),
+                    Some(z) => {
+                        let want = RGB.unproject(u as f32 + 0.5, v as f32 + 0.5, z);
+                        let got = row.point(u).unwrap();
+                        assert!((got - want).abs().max_element() < 1e-6, "{u} {v}");
+                        assert_eq!(d.point(u, v), Some(got));
+                    }
+                }
+            }
+            assert_eq!(row.point(RGB.width), None);
+        }
+        assert!(d.row(RGB.height).is_none());
+        assert_eq!(d.point(RGB.width, 0), None);
     }
 }

@@ -170,17 +170,22 @@ impl VisualCortex {
             self.mask.bits.len() * 3,
             "the colour image's size"
         );
-        for (i, bit) in self.mask.bits.iter_mut().enumerate() {
-            let coloured = hsv.saturation[i] >= s.min_saturation && hsv.value[i] >= s.min_value;
-            *bit = u8::from(
-                coloured
-                    && depth.point(i % w, i / w).is_some_and(|p| {
-                        let above = table.above(p);
-                        above >= s.min_above_m
-                            && above <= s.max_above_m
-                            && table.over(p, s.margin_m)
-                    }),
-            );
+        let rows = self.mask.bits.chunks_exact_mut(w).enumerate();
+        for (v, (bits, row)) in rows.filter_map(|(v, b)| Some((v, (b, depth.row(v)?)))) {
+            let at = v * w;
+            let (sat, val) = (&hsv.saturation[at..at + w], &hsv.value[at..at + w]);
+            for (u, bit) in bits.iter_mut().enumerate() {
+                let coloured = sat[u] >= s.min_saturation && val[u] >= s.min_value;
+                *bit = u8::from(
+                    coloured
+                        && row.point(u).is_some_and(|p| {
+                            let above = table.above(p);
+                            above >= s.min_above_m
+                                && above <= s.max_above_m
+                                && table.over(p, s.margin_m)
+                        }),
+                );
+            }
         }
         self.mask.open();
         // touching blocks, one behind the other in the image, part at a depth edge
@@ -191,15 +196,12 @@ impl VisualCortex {
         let n = self.blobs.blobs().len();
         self.sums.clear();
         self.sums.resize(n + 1, Sums::default());
-        for (i, &l) in self.blobs.labels.iter().enumerate() {
-            if l == blobs::UNLABELLED {
-                continue;
-            }
+        for (i, &l, p) in labelled(&self.blobs.labels, w, depth) {
             let sum = &mut self.sums[l as usize];
             for (k, c) in sum.rgb.iter_mut().enumerate() {
                 *c += u64::from(rgb[i * 3 + k]);
             }
-            if let Some(p) = depth.point(i % w, i / w) {
+            if let Some(p) = p {
                 for (k, c) in sum.point.iter_mut().enumerate() {
                     *c += f64::from(p[k]);
                 }
@@ -208,11 +210,8 @@ impl VisualCortex {
             }
         }
         // a second pass for the share near each blob's top
-        for (i, &l) in self.blobs.labels.iter().enumerate() {
-            if l == blobs::UNLABELLED {
-                continue;
-            }
-            if let Some(p) = depth.point(i % w, i / w) {
+        for (_, &l, p) in labelled(&self.blobs.labels, w, depth) {
+            if let Some(p) = p {
                 let sum = &mut self.sums[l as usize];
                 sum.near_top += u32::from(table.above(p) >= sum.highest - FLAT_TOP_M);
             }
@@ -253,4 +252,19 @@ impl VisualCortex {
             .sort_unstable_by(|a, b| b.pixels.cmp(&a.pixels).then(a.label.cmp(&b.label)));
         &self.objects
     }
+}
+
+/// The labelled pixels of `labels` (rows of `w`): index, label, and the pixel's point.
+fn labelled<'a>(
+    labels: &'a [u32],
+    w: usize,
+    depth: &'a DepthImage,
+) -> impl Iterator<Item = (usize, &'a u32, Option<Vec3>)> + 'a {
+    labels.chunks_exact(w).enumerate().flat_map(move |(v, ls)| {
+        let row = depth.row(v);
+        ls.iter()
+            .enumerate()
+            .filter(|(_, l)| **l != blobs::UNLABELLED)
+            .map(move |(u, l)| (v * w + u, l, row.and_then(|r| r.point(u))))
+    })
 }

@@ -147,9 +147,9 @@ impl TableFinder {
         self.forward.fill(0);
         self.left.fill(0);
         let mut n = 0u32;
-        for v in (0..h).step_by(stride) {
+        for row in (0..h).step_by(stride).filter_map(|v| depth.row(v)) {
             for u in (0..w).step_by(stride) {
-                let Some(p) = depth.point(u, v) else { continue };
+                let Some(p) = row.point(u) else { continue };
                 let height = p.dot(plane.up);
                 let d2 = (p - plane.up * height).length_squared();
                 if (height - plane.height).abs() > self.search.on_plane_m || d2 < near2 || d2 > far2
@@ -190,9 +190,9 @@ impl TableFinder {
         let (w, h) = (depth.intrinsics().width, depth.intrinsics().height);
         self.heights.fill(0);
         let bins = self.heights.len();
-        for v in (0..h).step_by(stride) {
+        for row in (0..h).step_by(stride).filter_map(|v| depth.row(v)) {
             for u in (0..w).step_by(stride) {
-                let Some(p) = depth.point(u, v) else { continue };
+                let Some(p) = row.point(u) else { continue };
                 let below = -p.dot(up);
                 let d2 = (p + up * below).length_squared();
                 if d2 < near2 || d2 > far2 || below < s.below_camera_m.0 {
@@ -226,9 +226,9 @@ impl TableFinder {
         let mut m = [[0.0f64; 3]; 3];
         let mut r = [0.0f64; 3];
         let mut n = 0u32;
-        for v in (0..h).step_by(stride) {
+        for row in (0..h).step_by(stride).filter_map(|v| depth.row(v)) {
             for u in (0..w).step_by(stride) {
-                let Some(p) = depth.point(u, v) else { continue };
+                let Some(p) = row.point(u) else { continue };
                 let height = p.dot(plane.up);
                 let d2 = (p - plane.up * height).length_squared();
                 if (height - plane.height).abs() > band || d2 < near2 || d2 > far2 {
