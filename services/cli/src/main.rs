@@ -25,6 +25,7 @@ mod limbic_cmd;
 mod motor_cmd;
 mod neural_cmd;
 mod perception_cmd;
+mod perception_people_cmd;
 mod world_cmd;
 
 #[derive(Debug, Parser)]

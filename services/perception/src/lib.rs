@@ -11,16 +11,21 @@
 //! - [`parietal`] (3.3.2.2): where the human points: the pointing arm's ray, the place it meets
 //!   the table, the object standing there.
 //! - [`attention`] (3.3.3): the pointing error (eq 3.3) and the windowed performance (eq 3.4).
+//! - [`gestures`] (4.2.1, 4.3.2): the person's gesture, their face's presence, their answers to
+//!   the games' requests.
 //! - [`pipeline`]: one frame through all of the above, allocation-free.
 //! - [`dataset`]: labelled objects from the simulated world, for the temporal lobe's models.
+//! - [`play`]: the world's child in scripted games, for the gesture, face and answer stages.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod attention;
 pub mod dataset;
+pub mod gestures;
 pub mod parietal;
 pub mod pipeline;
+pub mod play;
 pub mod temporal;
 pub mod thalamus;
 pub mod visual_cortex;

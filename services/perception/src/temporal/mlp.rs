@@ -181,6 +181,12 @@ impl Mlp {
         best
     }
 
+    /// Each class's probability for `x`, in a fixed array (the first `classes()` are used):
+    /// for loops that must not allocate.
+    pub fn posterior(&self, x: &[f32]) -> [f32; MAX_CLASSES] {
+        self.forward(x).1
+    }
+
     /// Each class's probability for `x`.
     pub fn probabilities(&self, x: &[f32]) -> Vec<f32> {
         let (_, p) = self.forward(x);

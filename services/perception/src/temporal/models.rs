@@ -36,6 +36,48 @@ pub struct Classifier {
     pub mlp: Mlp,
 }
 
+impl Classifier {
+    /// Whether this network reads `features` and names `classes`, and fits together; the
+    /// error names the file (`origin`) and the network (`which`).
+    pub fn check(
+        &self,
+        origin: &str,
+        which: &'static str,
+        features: &[&str],
+        classes: Vec<String>,
+    ) -> Result<(), ModelsError> {
+        let mismatch = |what, got: &Vec<String>, want: Vec<String>| ModelsError::Mismatch {
+            origin: origin.into(),
+            which,
+            what,
+            got: got.clone(),
+            want,
+        };
+        if self.features != names(features) {
+            return Err(mismatch("features", &self.features, names(features)));
+        }
+        if self.classes != classes {
+            return Err(mismatch("classes", &self.classes, classes));
+        }
+        let network = |source| ModelsError::Network {
+            origin: origin.into(),
+            which,
+            source,
+        };
+        self.mlp.validate().map_err(network)?;
+        if self.mlp.inputs() != features.len() || self.mlp.classes() != self.classes.len() {
+            return Err(network(MlpError::Shape(format!(
+                "{} inputs and {} classes for {} features and {} classes",
+                self.mlp.inputs(),
+                self.mlp.classes(),
+                features.len(),
+                self.classes.len()
+            ))));
+        }
+        Ok(())
+    }
+}
+
 /// The models file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Models {
@@ -64,7 +106,7 @@ pub enum ModelsError {
     },
     /// Another format or version.
     #[error(
-        "{origin}: format {format:?} version {version}, but this build reads {FORMAT:?} version {VERSION}"
+        "{origin}: format {format:?} version {version}, but this build reads {want_format:?} version {want_version}"
     )]
     Version {
         /// The file.
@@ -73,13 +115,17 @@ pub enum ModelsError {
         format: String,
         /// Its version.
         version: u32,
+        /// The format this build reads there.
+        want_format: &'static str,
+        /// The version it reads.
+        want_version: u32,
     },
     /// The features or classes are not this build's.
     #[error("{origin}: the {which} network's {what} are {got:?}, this build's are {want:?}")]
     Mismatch {
         /// The file.
         origin: String,
-        /// "colour" or "shape".
+        /// Which network: "colour", "shape", "gesture" or "face".
         which: &'static str,
         /// "features" or "classes".
         what: &'static str,
@@ -93,14 +139,15 @@ pub enum ModelsError {
     Network {
         /// The file.
         origin: String,
-        /// "colour" or "shape".
+        /// Which network: "colour", "shape", "gesture" or "face".
         which: &'static str,
         /// What is wrong.
         source: MlpError,
     },
 }
 
-fn names(v: &[&str]) -> Vec<String> {
+/// Owned copies of names.
+pub fn names(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| (*s).to_owned()).collect()
 }
 
@@ -174,42 +221,14 @@ impl Models {
                 origin: origin.into(),
                 format: m.format,
                 version: m.version,
+                want_format: FORMAT,
+                want_version: VERSION,
             });
         }
-        let check =
-            |which: &'static str, c: &Classifier, features: &[&str], classes: Vec<String>| {
-                let mismatch = |what, got: &Vec<String>, want: Vec<String>| ModelsError::Mismatch {
-                    origin: origin.into(),
-                    which,
-                    what,
-                    got: got.clone(),
-                    want,
-                };
-                if c.features != names(features) {
-                    return Err(mismatch("features", &c.features, names(features)));
-                }
-                if c.classes != classes {
-                    return Err(mismatch("classes", &c.classes, classes));
-                }
-                let network = |source| ModelsError::Network {
-                    origin: origin.into(),
-                    which,
-                    source,
-                };
-                c.mlp.validate().map_err(network)?;
-                if c.mlp.inputs() != features.len() || c.mlp.classes() != c.classes.len() {
-                    return Err(network(MlpError::Shape(format!(
-                        "{} inputs and {} classes for {} features and {} classes",
-                        c.mlp.inputs(),
-                        c.mlp.classes(),
-                        features.len(),
-                        c.classes.len()
-                    ))));
-                }
-                Ok(())
-            };
-        check("colour", &m.colour, &COLOUR_FEATURES, colour_classes())?;
-        check("shape", &m.shape, &SHAPE_FEATURES, shape_classes())?;
+        m.colour
+            .check(origin, "colour", &COLOUR_FEATURES, colour_classes())?;
+        m.shape
+            .check(origin, "shape", &SHAPE_FEATURES, shape_classes())?;
         Ok(m)
     }
 

@@ -1,0 +1,292 @@
+//! A request's answer (thesis Appendix A: "while (until gesture performed) ... if Rec_Gest == a:
+//! calculate response time, Perf = true, else false"): the first gesture the person holds after
+//! the request, or the request's time-out.
+//!
+//! - **Onset**: a gesture other than idle or distracted recognised in `hold_frames` frames in a
+//!   row; its onset is the run's first frame, and the response time runs from the request to it
+//!   (0 if the person was already making it).
+//! - **Error**: how far the answer is from what was asked: 100 times one minus the asked
+//!   gesture's mean probability over the run (0 for a clear right answer, 100 for a clear wrong
+//!   one), the amygdala's `e` (eq 4.2 reads it as larger-is-worse; its valence is 0 at e = 18).
+//! - **TF**: the recognised gesture is the asked one.
+//! - **Time-out**: no gesture held before the request stops standing: an answer of no gesture,
+//!   the time-out as its response time, error 100, TF false.
+//!
+//! Each request gets one answer; answers are numbered from 1.
+
+use bica_shm_types::TaskRequest;
+use bica_shm_types::task::Gesture;
+
+use super::PersonSeen;
+use super::model::PeopleModels;
+
+/// The largest error.
+pub const MAX_ERROR: f32 = 100.0;
+
+/// One answer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Answer {
+    /// Its number, from 1.
+    pub number: u32,
+    /// The request's number.
+    pub request: u32,
+    /// What was asked.
+    pub asked: Gesture,
+    /// The gesture made, or `None` at the time-out.
+    pub gesture: Option<Gesture>,
+    /// From the request to the gesture's onset (or the time-out), s.
+    pub response_time_s: f32,
+    /// 0 (clearly the asked gesture) to 100 (clearly not).
+    pub error: f32,
+    /// The TF bit: the asked gesture was made.
+    pub correct: bool,
+}
+
+/// The standing request.
+#[derive(Debug, Clone, Copy)]
+struct Asked {
+    number: u32,
+    gesture: Gesture,
+    requested_ns: u64,
+    timeout_ns: u64,
+}
+
+/// A run of frames recognised as one gesture.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    gesture: Gesture,
+    start_ns: u64,
+    frames: usize,
+    asked_probability: f32,
+}
+
+/// Requests' answers, frame by frame.
+#[derive(Debug, Clone)]
+pub struct Answers {
+    hold_frames: usize,
+    asked: Option<Asked>,
+    answered: bool,
+    run: Option<Run>,
+    count: u32,
+}
+
+impl Answers {
+    /// Answers whose gestures must be held `hold_frames` frames (at least 1).
+    pub fn new(hold_frames: usize) -> Self {
+        Self {
+            hold_frames: hold_frames.max(1),
+            asked: None,
+            answered: false,
+            run: None,
+            count: 0,
+        }
+    }
+
+    /// Answers given so far.
+    pub fn count(&self) -> u32 {
+        self.count
+    }
+
+    /// One frame at `now_ns` (the request's clock) with the standing `request` (number 0: none)
+    /// and what was seen of the person: the answer this frame completes, if any. A request with
+    /// an unknown gesture id is not answered.
+    pub fn observe(
+        &mut self,
+        now_ns: u64,
+        request: &TaskRequest,
+        seen: Option<&PersonSeen>,
+    ) -> Option<Answer> {
+        if request.request == 0 {
+            return None;
+        }
+        if self.asked.is_none_or(|a| a.number != request.request) {
+            self.asked = Gesture::from_id(request.gesture).map(|gesture| Asked {
+                number: request.request,
+                gesture,
+                requested_ns: request.requested_ns,
+                timeout_ns: u64::from(request.timeout_ms) * 1_000_000,
+            });
+            self.answered = false;
+            self.run = None;
+        }
+        let asked = self.asked?;
+        if self.answered {
+            return None;
+        }
+        let waited = now_ns.saturating_sub(asked.requested_ns);
+        let made = seen.filter(|s| !matches!(s.gesture, Gesture::Idle | Gesture::Distracted));
+        let Some(s) = made else {
+            self.run = None;
+            return (asked.timeout_ns > 0 && waited >= asked.timeout_ns)
+                .then(|| self.finish(asked, None, asked.timeout_ns as f32 / 1e9, MAX_ERROR));
+        };
+        let p = PeopleModels::class_of(asked.gesture).map_or(0.0, |c| s.posterior[c]);
+        let run = match self.run {
+            Some(r) if r.gesture == s.gesture => Run {
+                frames: r.frames + 1,
+                asked_probability: r.asked_probability + p,
+                ..r
+            },
+            _ => Run {
+                gesture: s.gesture,
+                start_ns: now_ns,
+                frames: 1,
+                asked_probability: p,
+            },
+        };
+        self.run = Some(run);
+        if run.frames >= self.hold_frames {
+            let rt = run.start_ns.saturating_sub(asked.requested_ns) as f32 / 1e9;
+            let error = MAX_ERROR * (1.0 - run.asked_probability / run.frames as f32);
+            return Some(self.finish(asked, Some(run.gesture), rt, error.clamp(0.0, MAX_ERROR)));
+        }
+        if asked.timeout_ns > 0 && waited >= asked.timeout_ns {
+            return Some(self.finish(asked, None, asked.timeout_ns as f32 / 1e9, MAX_ERROR));
+        }
+        None
+    }
+
+    fn finish(&mut self, asked: Asked, gesture: Option<Gesture>, rt: f32, error: f32) -> Answer {
+        self.answered = true;
+        self.run = None;
+        self.count += 1;
+        Answer {
+            number: self.count,
+            request: asked.number,
+            asked: asked.gesture,
+            gesture,
+            response_time_s: rt,
+            error,
+            correct: gesture == Some(asked.gesture),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gestures::features::FEATURES;
+    use crate::temporal::mlp::MAX_CLASSES;
+
+    const MS: u64 = 1_000_000;
+
+    fn seen(g: Gesture, p: f32) -> PersonSeen {
+        let mut posterior = [0.0; MAX_CLASSES];
+        let c = PeopleModels::class_of(g).unwrap();
+        posterior[c] = p;
+        PersonSeen {
+            gesture: g,
+            probability: p,
+            posterior,
+            face_present: true,
+            face_probability: 1.0,
+            features: [0.0; FEATURES],
+        }
+    }
+
+    fn request(n: u32, g: Gesture, at_ms: u64) -> TaskRequest {
+        TaskRequest {
+            request: n,
+            gesture: g.id(),
+            requested_ns: at_ms * MS,
+            timeout_ms: 5000,
+            ..TaskRequest::none()
+        }
+    }
+
+    #[test]
+    fn a_held_gesture_is_the_answer_with_its_onset_and_error() {
+        let mut a = Answers::new(3);
+        let r = request(1, Gesture::ArmsUp, 1000);
+        // idle for a while, a one-frame flicker of clapping, then arms up held
+        assert_eq!(
+            a.observe(1000 * MS, &r, Some(&seen(Gesture::Idle, 0.9))),
+            None
+        );
+        assert_eq!(
+            a.observe(1033 * MS, &r, Some(&seen(Gesture::Clapping, 0.6))),
+            None
+        );
+        assert_eq!(
+            a.observe(1066 * MS, &r, Some(&seen(Gesture::Idle, 0.9))),
+            None
+        );
+        assert_eq!(
+            a.observe(2500 * MS, &r, Some(&seen(Gesture::ArmsUp, 0.9))),
+            None
+        );
+        assert_eq!(
+            a.observe(2533 * MS, &r, Some(&seen(Gesture::ArmsUp, 0.8))),
+            None
+        );
+        let got = a
+            .observe(2566 * MS, &r, Some(&seen(Gesture::ArmsUp, 1.0)))
+            .unwrap();
+        assert_eq!(got.gesture, Some(Gesture::ArmsUp));
+        assert!(got.correct && got.number == 1 && got.request == 1);
+        // onset 2.5 s after a request at 1.0 s
+        assert!((got.response_time_s - 1.5).abs() < 1e-6);
+        // the asked gesture's probability averaged 0.9: error 10
+        assert!((got.error - 10.0).abs() < 1e-3, "{}", got.error);
+        // one answer per request
+        assert_eq!(
+            a.observe(2600 * MS, &r, Some(&seen(Gesture::ArmsUp, 1.0))),
+            None
+        );
+    }
+
+    #[test]
+    fn a_wrong_gesture_is_a_false_answer_with_a_large_error() {
+        let mut a = Answers::new(2);
+        let r = request(4, Gesture::Salute, 0);
+        a.observe(100 * MS, &r, Some(&seen(Gesture::ShowHead, 0.95)));
+        let got = a
+            .observe(133 * MS, &r, Some(&seen(Gesture::ShowHead, 0.95)))
+            .unwrap();
+        assert_eq!(got.gesture, Some(Gesture::ShowHead));
+        assert!(!got.correct);
+        // the salute's probability was 0 throughout
+        assert_eq!(got.error, MAX_ERROR);
+    }
+
+    #[test]
+    fn no_gesture_before_the_time_out_is_a_timed_out_answer_and_the_next_request_counts_anew() {
+        let mut a = Answers::new(2);
+        let r = request(1, Gesture::StandUp, 0);
+        assert_eq!(a.observe(4999 * MS, &r, None), None);
+        let got = a
+            .observe(5000 * MS, &r, Some(&seen(Gesture::Idle, 1.0)))
+            .unwrap();
+        assert_eq!(
+            (got.gesture, got.correct, got.error),
+            (None, false, MAX_ERROR)
+        );
+        assert!((got.response_time_s - 5.0).abs() < 1e-6);
+        // the next request: a run begun under the old one does not carry over
+        let r2 = request(2, Gesture::StandUp, 6000);
+        assert_eq!(
+            a.observe(6000 * MS, &r2, Some(&seen(Gesture::StandUp, 1.0))),
+            None
+        );
+        let got = a
+            .observe(6033 * MS, &r2, Some(&seen(Gesture::StandUp, 1.0)))
+            .unwrap();
+        assert_eq!((got.number, got.request, got.correct), (2, 2, true));
+        assert_eq!(got.response_time_s, 0.0);
+        assert_eq!(a.count(), 2);
+    }
+
+    #[test]
+    fn no_request_or_an_unknown_gesture_gets_no_answer() {
+        let mut a = Answers::new(1);
+        let none = TaskRequest::none();
+        assert_eq!(a.observe(0, &none, Some(&seen(Gesture::ArmsUp, 1.0))), None);
+        let mut bad = request(3, Gesture::ArmsUp, 0);
+        bad.gesture = 999;
+        assert_eq!(
+            a.observe(10 * MS, &bad, Some(&seen(Gesture::ArmsUp, 1.0))),
+            None
+        );
+        assert_eq!(a.observe(9_000 * MS, &bad, None), None);
+    }
+}

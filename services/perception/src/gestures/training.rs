@@ -1,0 +1,155 @@
+//! Frames of the world's child at play ([`crate::play`]), each labelled by the world's truth:
+//! the gesture being held (frames still moving into it are left unlabelled: neither posture)
+//! and whether the face shows. The gesture network learns each frame and its mirror image (the
+//! same gesture with the other hand or leg); the face network every frame with a skeleton.
+
+use bica_shm_types::kinect::tracking;
+use bica_shm_types::task::Gesture;
+use bica_shm_types::{KinectFrame, WorldTruth};
+use bica_world::people::gestures::reach_time;
+use glam::Vec3;
+
+use super::features::{FEATURES, History, frame_features, mirrored};
+use super::model::{FACE_CLASSES, GESTURES, PeopleModels, face_inputs};
+use crate::play::{ChildProfile, Play, PlaySettings, scene};
+use crate::temporal::mlp::{Mlp, MlpError, Training};
+
+/// One labelled frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PersonSample {
+    /// The play's seed.
+    pub scene: u64,
+    /// The child's profile.
+    pub profile: ChildProfile,
+    /// The frame's time (s).
+    pub t_s: f64,
+    /// Its features.
+    pub features: [f32; FEATURES],
+    /// The gesture held, if the body has settled into one the network knows.
+    pub gesture: Option<Gesture>,
+    /// Whether the face shows (the truth's).
+    pub face: bool,
+}
+
+/// Why collecting failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CollectError {
+    /// The scene would not build.
+    #[error("play seed {seed}: {why}")]
+    Scene {
+        /// The seed.
+        seed: u64,
+        /// What failed.
+        why: String,
+    },
+}
+
+/// The camera's up from a frame's accelerometer (the camera's own y when it reads nothing).
+pub fn up_of(frame: &KinectFrame) -> Vec3 {
+    Vec3::from_array(frame.accel)
+        .try_normalize()
+        .unwrap_or(Vec3::Y)
+}
+
+/// The first fully tracked skeleton of a frame (the child: the play scene has one person).
+pub fn person(frame: &KinectFrame) -> Option<&bica_shm_types::kinect::Skeleton> {
+    let n = (frame.skeleton_count as usize).min(frame.skeletons.len());
+    frame.skeletons[..n]
+        .iter()
+        .find(|s| s.state == tracking::TRACKED)
+}
+
+/// The gesture the truth's first person holds at `t_s`: theirs once they have had its time to
+/// move into it, `None` before.
+pub fn held_gesture(truth: &WorldTruth, t_s: f64) -> Option<Gesture> {
+    if truth.person_count == 0 {
+        return None;
+    }
+    let p = &truth.people[0];
+    let g = Gesture::from_id(p.gesture)?;
+    let since = t_s - p.gesture_started_ns as f64 / 1e9;
+    (since >= f64::from(reach_time(g)) && PeopleModels::class_of(g).is_some()).then_some(g)
+}
+
+/// The labelled frames of `seconds` of play under `seed` with a child of `profile`.
+pub fn collect(
+    seed: u64,
+    profile: ChildProfile,
+    seconds: f64,
+    settings: PlaySettings,
+) -> Result<Vec<PersonSample>, CollectError> {
+    let bad = |why: String| CollectError::Scene { seed, why };
+    let scene = scene(seed, profile).map_err(|e| bad(e.to_string()))?;
+    let mut play = Play::new(scene, seed, settings).map_err(|e| bad(e.to_string()))?;
+    let mut history = History::new();
+    let mut out = Vec::new();
+    let frames = (seconds * 30.0).round() as u64;
+    for _ in 0..frames {
+        let f = play.step();
+        let Some(mut feat) = person(f.kinect).and_then(|s| frame_features(s, up_of(f.kinect)))
+        else {
+            history.clear();
+            continue;
+        };
+        history.push(&mut feat);
+        out.push(PersonSample {
+            scene: seed,
+            profile,
+            t_s: f.t_s,
+            features: feat.values,
+            gesture: held_gesture(f.truth, f.t_s),
+            face: f.truth.person_count > 0 && f.truth.people[0].face_visible != 0,
+        });
+    }
+    Ok(out)
+}
+
+/// How the two networks did on their own training frames.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrainingReport {
+    /// Gesture frames learnt (with their mirrors).
+    pub gesture_samples: usize,
+    /// Their share recognised after training.
+    pub gesture_accuracy: f64,
+    /// Face frames learnt.
+    pub face_samples: usize,
+    /// Their share right.
+    pub face_accuracy: f64,
+}
+
+/// Both networks trained on `samples`.
+pub fn train(
+    samples: &[PersonSample],
+    t: &Training,
+    trained: String,
+) -> Result<(PeopleModels, TrainingReport), MlpError> {
+    let mut gx = Vec::new();
+    let mut gy = Vec::new();
+    for s in samples {
+        let Some(c) = s.gesture.and_then(PeopleModels::class_of) else {
+            continue;
+        };
+        gx.push(s.features.to_vec());
+        gy.push(c);
+        gx.push(mirrored(&s.features).to_vec());
+        gy.push(c);
+    }
+    let (gesture, _) = Mlp::train(&gx, &gy, GESTURES.len(), t)?;
+    let fx: Vec<Vec<f32>> = samples
+        .iter()
+        .map(|s| face_inputs(&s.features).to_vec())
+        .collect();
+    let fy: Vec<usize> = samples.iter().map(|s| usize::from(s.face)).collect();
+    let (face, _) = Mlp::train(&fx, &fy, FACE_CLASSES.len(), t)?;
+    let share = |m: &Mlp, xs: &[Vec<f32>], ys: &[usize]| {
+        let right = xs.iter().zip(ys).filter(|(x, y)| m.classify(x).0 == **y);
+        right.count() as f64 / xs.len().max(1) as f64
+    };
+    let report = TrainingReport {
+        gesture_samples: gx.len(),
+        gesture_accuracy: share(&gesture, &gx, &gy),
+        face_samples: fx.len(),
+        face_accuracy: share(&face, &fx, &fy),
+    };
+    Ok((PeopleModels::new(gesture, face, trained), report))
+}
