@@ -7,7 +7,7 @@ use bica_shm_types::kinect::{JointId, KinectFrame, tracking};
 use bica_shm_types::task::{Asker, Game, Gesture};
 use bica_shm_types::{TaskRequest, WorldTruth};
 use bica_world::geometry::{BodyPart, Label};
-use bica_world::scene::Scene;
+use bica_world::scene::{Scene, StartPose};
 use bica_world::world::World;
 use bytemuck::bytes_of;
 
@@ -268,4 +268,53 @@ fn the_view_moves_when_the_robot_leans() {
     // the accelerometer follows the head: gravity seen along the camera's axes
     let g = glam::Vec3::from_array(run.frame.accel);
     assert!((g.length() - 9.81).abs() < 1.0, "{g}");
+}
+
+/// The camera's heading (its forward axis about z, degrees), the torso's and the feet's places.
+fn stance(world: &mut World) -> (f32, [glam::Vec3; 3]) {
+    let physics = world.physics();
+    let view = physics.view();
+    let ahead = glam::Vec3::from(view.camera.matrix3.z_axis);
+    let body = physics.body();
+    let desc = body.description();
+    let foot = |name: &str| {
+        let link = desc.link(name).expect("a foot");
+        glam::Vec3::from(body.link_pose(link).translation)
+    };
+    let places = [view.status.torso_position, foot("r_foot"), foot("l_foot")];
+    (ahead.y.atan2(ahead.x).to_degrees(), places)
+}
+
+#[test]
+fn the_held_robot_neither_turns_nor_slides_in_a_minute_standing_or_sitting() {
+    // a servo-held robot on a floor of friction 0.8 stands still: it used to turn on its feet
+    // by 0.75 degree a second (standing; sitting the other way), its feet sliding centimetres
+    for pose in [StartPose::Standing, StartPose::Sitting] {
+        let mut scene = Scene::embedded();
+        scene.robot.start_pose = pose;
+        let mut world = World::new(scene).expect("the world");
+        let steps = |world: &mut World, seconds: f32| {
+            let n = (seconds / world.physics().dt_s()).round() as usize;
+            for _ in 0..n {
+                world.physics().step();
+            }
+        };
+        // settled on its feet first
+        steps(&mut world, 1.0);
+        let (yaw0, places0) = stance(&mut world);
+        let (mut turn, mut slide) = (0.0f32, 0.0f32);
+        for _ in 0..120 {
+            steps(&mut world, 0.5);
+            let (yaw, places) = stance(&mut world);
+            turn = turn.max((yaw - yaw0).abs());
+            for (p, p0) in places.iter().zip(&places0) {
+                slide = slide.max((*p - *p0).truncate().length());
+            }
+        }
+        let status = world.physics().view().status;
+        eprintln!("{pose:?}: turned {turn} degrees, slid {} mm", slide * 1e3);
+        assert!(!status.fallen, "{pose:?}: {status:?}");
+        assert!(turn < 1.0, "{pose:?}: turned {turn} degrees in 60 s");
+        assert!(slide < 0.005, "{pose:?}: slid {} mm in 60 s", slide * 1e3);
+    }
 }

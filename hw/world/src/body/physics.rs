@@ -202,6 +202,10 @@ impl Body {
         world.integration_parameters.dt = config.dt_s;
         world.integration_parameters.num_solver_iterations = config.solver_iterations;
         world.integration_parameters.num_internal_pgs_iterations = config.pgs_iterations;
+        // Friction in the biased pass too: rapier integrates the positions with that pass's
+        // velocities, so without friction there the joints' corrections slid the feet a little
+        // every substep and the held robot turned on them (0.75 degree a second).
+        world.integration_parameters.friction_in_bias_pass = true;
         // the floor: a thick slab whose top is floor_z
         let floor = world.insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
             config.position.x,
