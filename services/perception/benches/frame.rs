@@ -9,6 +9,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+use bica_perception::gestures::model::PeopleModels;
 use bica_perception::pipeline::Pipeline;
 use bica_perception::temporal::models::Models;
 use bica_shm_types::{KinectFrame, WorldTruth};
@@ -40,7 +41,10 @@ fn quantiles(mut v: Vec<f64>) -> (f64, f64, f64) {
 }
 
 fn timing_loop(frames: &[Box<KinectFrame>]) {
-    let mut p = Pipeline::new(Models::embedded().expect("the embedded models"));
+    let mut p = Pipeline::new(
+        Models::embedded().expect("the embedded models"),
+        PeopleModels::embedded().expect("the embedded people networks"),
+    );
     let mut wall = Vec::new();
     for i in 0..FRAMES + 10 {
         let f = &frames[i % frames.len()];
@@ -60,7 +64,10 @@ fn timing_loop(frames: &[Box<KinectFrame>]) {
 
 fn bench(c: &mut Criterion) {
     let frames = frames();
-    let mut p = Pipeline::new(Models::embedded().expect("the embedded models"));
+    let mut p = Pipeline::new(
+        Models::embedded().expect("the embedded models"),
+        PeopleModels::embedded().expect("the embedded people networks"),
+    );
     let mut i = 0;
     c.bench_function("perception_frame", |b| {
         b.iter(|| {

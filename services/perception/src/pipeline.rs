@@ -1,5 +1,6 @@
 //! One Kinect frame through the stages built so far: the thalamus, the table, the visual
-//! cortex, the temporal lobe's recognition of each object, and the parietal lobe's pointing.
+//! cortex, the temporal lobe's recognition of each object, the parietal lobe's pointing, and
+//! the person's gesture and face.
 //! Every buffer is sized at start; a frame allocates nothing (`tests/pipeline_no_alloc.rs`).
 
 use bica_hw::camera::RGB;
@@ -8,6 +9,8 @@ use bica_shm_types::kinect::{MAX_SKELETONS, tracking};
 use bica_shm_types::task::{Colour, Shape};
 use glam::Vec3;
 
+use crate::gestures::model::PeopleModels;
+use crate::gestures::{PersonSeen, PersonSense};
 use crate::parietal::{Pointing, pointed_object, pointing};
 use crate::temporal::models::Models;
 use crate::thalamus::depth::DepthImage;
@@ -46,6 +49,8 @@ pub struct Sight {
     pub pointing: Option<Pointing>,
     /// The object it points at (an index into `objects`).
     pub pointed: Option<usize>,
+    /// The person: their gesture and face, when a skeleton is tracked.
+    pub person: Option<PersonSeen>,
 }
 
 /// Why a frame was dropped.
@@ -59,6 +64,7 @@ pub enum BadFrame {
 /// The stages' buffers.
 pub struct Pipeline {
     models: Models,
+    person: PersonSense,
     hsv: HsvImage,
     depth: DepthImage,
     finder: TableFinder,
@@ -66,10 +72,11 @@ pub struct Pipeline {
 }
 
 impl Pipeline {
-    /// A pipeline recognising with `models`.
-    pub fn new(models: Models) -> Self {
+    /// A pipeline recognising objects with `models`, gestures and faces with `people`.
+    pub fn new(models: Models, people: PeopleModels) -> Self {
         Self {
             models,
+            person: PersonSense::new(people),
             hsv: HsvImage::new(RGB.width, RGB.height),
             depth: DepthImage::new(RGB),
             finder: TableFinder::new(TableSearch::default()),
@@ -98,7 +105,16 @@ impl Pipeline {
             count: 0,
             pointing: None,
             pointed: None,
+            person: None,
         };
+        let n = (frame.skeleton_count as usize).min(MAX_SKELETONS);
+        let person = frame.skeletons[..n]
+            .iter()
+            .find(|s| s.state == tracking::TRACKED);
+        let up = Vec3::from_array(frame.accel)
+            .try_normalize()
+            .unwrap_or(Vec3::Y);
+        sight.person = self.person.see(person, up, &self.depth);
         let Ok(table) = sight.table else {
             return Ok(sight);
         };
@@ -113,10 +129,6 @@ impl Pipeline {
             });
             sight.count += 1;
         }
-        let n = (frame.skeleton_count as usize).min(MAX_SKELETONS);
-        let person = frame.skeletons[..n]
-            .iter()
-            .find(|s| s.state == tracking::TRACKED);
         sight.pointing = person.and_then(|s| pointing(s, &table));
         if let Some(p) = &sight.pointing {
             let seen = &objects[..sight.count];

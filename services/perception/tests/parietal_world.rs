@@ -1,6 +1,7 @@
 //! The parietal lobe on the simulated world: the child, asked to point at a block, is seen
 //! pointing at that block.
 
+use bica_perception::gestures::model::PeopleModels;
 use bica_perception::pipeline::Pipeline;
 use bica_perception::temporal::models::Models;
 use bica_perception::visual_cortex::Object;
@@ -30,7 +31,10 @@ fn object_of_block(objects: &[Object], truth: &WorldTruth, k: usize) -> Option<u
 
 #[test]
 fn the_child_asked_to_point_at_a_block_points_at_it() {
-    let mut pipeline = Pipeline::new(Models::embedded().unwrap());
+    let mut pipeline = Pipeline::new(
+        Models::embedded().unwrap(),
+        PeopleModels::embedded().unwrap(),
+    );
     let mut pointed_right = 0;
     let mut asked = 0;
     for (seed, block) in [(1u64, 0usize), (2, 2), (3, 1), (4, 3)] {

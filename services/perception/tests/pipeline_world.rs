@@ -1,7 +1,9 @@
 //! The stages together on the simulated world's frames: every visible block recognised by the
-//! embedded default models, on scenes they were not trained on, without allocating once warm.
+//! embedded default models, on scenes they were not trained on, and the child's face seen,
+//! without allocating once warm.
 
 use bica_alloc_count::allocations;
+use bica_perception::gestures::model::PeopleModels;
 use bica_perception::pipeline::Pipeline;
 use bica_perception::temporal::models::Models;
 use bica_shm_types::task::{Colour, Shape};
@@ -15,7 +17,10 @@ static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
 
 #[test]
 fn the_default_scenes_blocks_are_recognised_without_allocating() {
-    let mut pipeline = Pipeline::new(Models::embedded().unwrap());
+    let mut pipeline = Pipeline::new(
+        Models::embedded().unwrap(),
+        PeopleModels::embedded().unwrap(),
+    );
     let (mut right, mut blocks) = (0, 0);
     // the default scene's own blocks under three seeds' light; the models were trained on
     // `bica perception dataset` scenes (random blocks, seeds 1000-1299)
@@ -33,6 +38,10 @@ fn the_default_scenes_blocks_are_recognised_without_allocating() {
         assert_eq!(n, 0, "seed {seed}: a frame allocated {n} times");
         let sight = sight.unwrap().unwrap();
         assert!(sight.table.is_ok());
+        // the child sits at rest facing the robot, their face in view
+        let person = sight.person.expect("the child is seen");
+        assert_eq!(truth.people[0].face_visible, 1);
+        assert!(person.face_present, "seed {seed}: {person:?}");
         for b in &truth.objects[..truth.object_count as usize] {
             if b.visible_pixels < 150 {
                 continue;

@@ -2,8 +2,8 @@
 //! calculate response time, Perf = true, else false"): the first gesture the person holds after
 //! the request, or the request's time-out.
 //!
-//! - **Onset**: a gesture other than idle or distracted recognised in `hold_frames` frames in a
-//!   row; its onset is the run's first frame, and the response time runs from the request to it
+//! - **Onset**: a gesture other than idle or distracted recognised with a probability of at
+//!   least [`MIN_PROBABILITY`] in `hold_frames` frames in a row; its onset is the run's first frame, and the response time runs from the request to it
 //!   (0 if the person was already making it).
 //! - **Error**: how far the answer is from what was asked: 100 times one minus the asked
 //!   gesture's mean probability over the run (0 for a clear right answer, 100 for a clear wrong
@@ -22,6 +22,9 @@ use super::model::PeopleModels;
 
 /// The largest error.
 pub const MAX_ERROR: f32 = 100.0;
+/// A frame counts toward a gesture's run when the network gives it at least this: a body
+/// passing through a posture on its way to another is seen less surely.
+pub const MIN_PROBABILITY: f32 = 0.5;
 
 /// One answer.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -114,7 +117,10 @@ impl Answers {
             return None;
         }
         let waited = now_ns.saturating_sub(asked.requested_ns);
-        let made = seen.filter(|s| !matches!(s.gesture, Gesture::Idle | Gesture::Distracted));
+        let made = seen.filter(|s| {
+            s.probability >= MIN_PROBABILITY
+                && !matches!(s.gesture, Gesture::Idle | Gesture::Distracted)
+        });
         let Some(s) = made else {
             self.run = None;
             return (asked.timeout_ns > 0 && waited >= asked.timeout_ns)
@@ -181,6 +187,7 @@ mod tests {
             face_present: true,
             face_probability: 1.0,
             features: [0.0; FEATURES],
+            cover: [0.0; 2],
         }
     }
 

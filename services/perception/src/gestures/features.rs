@@ -13,6 +13,7 @@
 use bica_shm_types::kinect::{JointId, Skeleton, tracking};
 use glam::Vec3;
 
+use crate::thalamus::depth::DepthImage;
 use crate::thalamus::skeleton::angle_deg;
 
 /// Features of one frame.
@@ -111,6 +112,8 @@ pub struct FrameFeatures {
     pub head_up_m: f32,
     /// The hands' distance (over the scale), for the history.
     pub hands_apart: f32,
+    /// The head joint (skeleton space, m).
+    pub head: Vec3,
 }
 
 /// The features of one skeleton, or `None` without its shoulders and head. A hand out of the
@@ -150,7 +153,57 @@ pub fn frame_features(s: &Skeleton, up: Vec3) -> Option<FrameFeatures> {
         values: v,
         head_up_m: head.dot(up),
         hands_apart,
+        head,
     })
+}
+
+/// How far in front of the head's joint (its centre) a face's surface lies, at most (m): a
+/// child's head is about 16 cm deep, the face a little proud of it.
+pub const FACE_DEPTH_M: f32 = 0.11;
+/// The disc about the head's projection whose depths are read (m at the head's distance).
+const COVER_RADIUS_M: f32 = 0.05;
+/// Most depth samples read there.
+const COVER_SAMPLES: usize = 256;
+
+/// What covers the head, from the depth image about the head joint's projection (thesis 4.3.2:
+/// "what covers it"): the share of readings nearer the camera than a face would be (hands held
+/// over it), and the median of how far in front of the head's centre the readings lie (a face
+/// turned away shows the side of the head, less proud). `[0, 0]` without a reading there.
+pub fn head_cover(depth: &DepthImage, head: Vec3) -> [f32; 2] {
+    let c = depth.intrinsics();
+    let Some(px) = c.project(head) else {
+        return [0.0; 2];
+    };
+    let r = (COVER_RADIUS_M * c.fx / head.z).clamp(1.0, 40.0);
+    // a grid over the disc, its step so that at most COVER_SAMPLES cells fall inside
+    let step = (r * 2.0 / (COVER_SAMPLES as f32).sqrt()).max(1.0);
+    let mut ahead = [0.0f32; COVER_SAMPLES];
+    let (mut n, mut near) = (0, 0);
+    let cells = (2.0 * r / step) as i32;
+    for j in 0..=cells {
+        for i in 0..=cells {
+            let (dx, dy) = (i as f32 * step - r, j as f32 * step - r);
+            if dx * dx + dy * dy > r * r || n == COVER_SAMPLES {
+                continue;
+            }
+            let (u, v) = (px.x + dx, px.y + dy);
+            if u < 0.0 || v < 0.0 {
+                continue;
+            }
+            let Some(z) = depth.metres(u as usize, v as usize) else {
+                continue;
+            };
+            let d = head.z - z;
+            ahead[n] = d;
+            n += 1;
+            near += usize::from(d > FACE_DEPTH_M);
+        }
+    }
+    if n == 0 {
+        return [0.0; 2];
+    }
+    let (_, median, _) = ahead[..n].select_nth_unstable_by(n / 2, f32::total_cmp);
+    [near as f32 / n as f32, *median]
 }
 
 /// The last frames' head heights and hands' distances, for the movements: standing up or
@@ -312,6 +365,42 @@ mod tests {
             v[1]
         );
         assert_eq!(v[10], 1.0, "no right knee: seated");
+    }
+
+    #[test]
+    fn hands_over_the_face_are_nearer_than_a_face() {
+        use bica_hw::camera::{self, RGB};
+        let head = Vec3::new(0.0, 0.1, 1.6);
+        let mut raw = vec![camera::NO_READING; RGB.width * RGB.height];
+        let mut d = DepthImage::new(RGB);
+        // the raw value whose depth is nearest z
+        let raw_at = |z: f32| {
+            (0..camera::NO_READING)
+                .min_by(|a, b| {
+                    let e = |r: u16| (camera::raw_to_metres(r).unwrap_or(99.0) - z).abs();
+                    e(*a).total_cmp(&e(*b))
+                })
+                .unwrap()
+        };
+        d.convert(&raw).unwrap();
+        assert_eq!(head_cover(&d, head), [0.0, 0.0], "no readings");
+        // a face 9 cm in front of the head's centre fills the disc
+        raw.fill(raw_at(1.6 - 0.09));
+        d.convert(&raw).unwrap();
+        let [share, median] = head_cover(&d, head);
+        assert_eq!(share, 0.0);
+        assert!((median - 0.09).abs() < 0.01, "{median}");
+        // hands 14 cm in front over its left half
+        let px = RGB.project(head).unwrap();
+        let hands = raw_at(1.6 - 0.14);
+        for v in 0..RGB.height {
+            for u in 0..(px.x as usize) {
+                raw[v * RGB.width + u] = hands;
+            }
+        }
+        d.convert(&raw).unwrap();
+        let [share, _] = head_cover(&d, head);
+        assert!((0.4..0.6).contains(&share), "{share}");
     }
 
     #[test]

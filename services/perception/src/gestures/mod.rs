@@ -8,6 +8,7 @@
 //!   time-out.
 //! - [`training`]: frames of the world's child labelled by the world's truth, and the networks
 //!   trained on them.
+//! - [`scoring`]: a play's answers and frames against the truth.
 //!
 //! The gesture's "likelihood" (4.2.1) is the network's probability of each gesture given the
 //! frame; the most likely is the recognised one. A face is present when the face network says
@@ -16,6 +17,7 @@
 pub mod answers;
 pub mod features;
 pub mod model;
+pub mod scoring;
 pub mod training;
 
 use bica_shm_types::kinect::Skeleton;
@@ -23,6 +25,7 @@ use bica_shm_types::task::Gesture;
 use glam::Vec3;
 
 use crate::temporal::mlp::MAX_CLASSES;
+use crate::thalamus::depth::DepthImage;
 use features::{FEATURES, History, frame_features};
 use model::PeopleModels;
 
@@ -41,6 +44,8 @@ pub struct PersonSeen {
     pub face_probability: f32,
     /// The frame's features.
     pub features: [f32; FEATURES],
+    /// What covers the head ([`features::head_cover`]).
+    pub cover: [f32; 2],
 }
 
 /// Frames whose gesture probabilities are averaged: a sixth of a second, so one frame's odd
@@ -73,9 +78,14 @@ impl PersonSense {
         &self.models
     }
 
-    /// One frame: the person's skeleton (`None` when none is reported) and up (camera space,
-    /// unit). `None` when there is no person to see. Allocates nothing.
-    pub fn see(&mut self, skeleton: Option<&Skeleton>, up: Vec3) -> Option<PersonSeen> {
+    /// One frame: the person's skeleton (`None` when none is reported), up (camera space,
+    /// unit) and the frame's depth. `None` when there is no person to see. Allocates nothing.
+    pub fn see(
+        &mut self,
+        skeleton: Option<&Skeleton>,
+        up: Vec3,
+        depth: &DepthImage,
+    ) -> Option<PersonSeen> {
         let Some(mut f) = skeleton.and_then(|s| frame_features(s, up)) else {
             self.history.clear();
             self.recent_len = 0;
@@ -93,11 +103,12 @@ impl PersonSense {
             }
         }
         let (class, probability) = best(&posterior[..self.models.gesture_count()]);
+        let cover = features::head_cover(depth, f.head);
         let face = self
             .models
             .face
             .mlp
-            .posterior(&model::face_inputs(&f.values));
+            .posterior(&model::face_inputs(&f.values, cover));
         Some(PersonSeen {
             gesture: self.models.gesture_of(class),
             probability,
@@ -105,6 +116,7 @@ impl PersonSense {
             face_present: face[1] > face[0],
             face_probability: face[1],
             features: f.values,
+            cover,
         })
     }
 }

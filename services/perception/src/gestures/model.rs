@@ -36,18 +36,29 @@ pub const GESTURES: [Gesture; 13] = [
     Gesture::Distracted,
 ];
 
-/// The face network's inputs: these of the frame's features.
+/// The face network's inputs: these of the frame's features, then what covers the head
+/// ([`super::features::head_cover`]).
 pub const FACE_INPUTS: [usize; 9] = [1, 2, 4, 5, 6, 7, 11, 12, 13];
+/// The names of the two cover inputs.
+pub const COVER_NAMES: [&str; 2] = ["head_cover_share", "head_front_m"];
+/// The face network's inputs in all.
+pub const FACE_INPUT_COUNT: usize = FACE_INPUTS.len() + COVER_NAMES.len();
 /// The face network's classes.
 pub const FACE_CLASSES: [&str; 2] = ["absent", "present"];
 
-/// The face network's inputs of a frame's features.
-pub fn face_inputs(v: &[f32; FEATURES]) -> [f32; FACE_INPUTS.len()] {
-    FACE_INPUTS.map(|i| v[i])
+/// The face network's inputs of a frame's features and its head's cover.
+pub fn face_inputs(v: &[f32; FEATURES], cover: [f32; 2]) -> [f32; FACE_INPUT_COUNT] {
+    let mut out = [0.0; FACE_INPUT_COUNT];
+    for (o, &i) in out.iter_mut().zip(&FACE_INPUTS) {
+        *o = v[i];
+    }
+    out[FACE_INPUTS.len()..].copy_from_slice(&cover);
+    out
 }
 
 fn face_feature_names() -> Vec<&'static str> {
-    FACE_INPUTS.iter().map(|&i| FEATURE_NAMES[i]).collect()
+    let picked = FACE_INPUTS.iter().map(|&i| FEATURE_NAMES[i]);
+    picked.chain(COVER_NAMES).collect()
 }
 
 /// The gesture classes' names.
@@ -146,7 +157,7 @@ mod tests {
     fn the_embedded_networks_load_and_a_damaged_file_is_refused_by_name() {
         let m = PeopleModels::embedded().unwrap();
         assert_eq!(m.gesture.mlp.classes(), GESTURES.len());
-        assert_eq!(m.face.mlp.inputs(), FACE_INPUTS.len());
+        assert_eq!(m.face.mlp.inputs(), FACE_INPUT_COUNT);
         let text = m.to_toml();
         assert_eq!(PeopleModels::from_toml("again", &text).unwrap(), m);
         let old = text.replacen("version = 1", "version = 0", 1);

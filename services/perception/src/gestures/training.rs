@@ -9,10 +9,11 @@ use bica_shm_types::{KinectFrame, WorldTruth};
 use bica_world::people::gestures::reach_time;
 use glam::Vec3;
 
-use super::features::{FEATURES, History, frame_features, mirrored};
+use super::features::{FEATURES, History, frame_features, head_cover, mirrored};
 use super::model::{FACE_CLASSES, GESTURES, PeopleModels, face_inputs};
 use crate::play::{ChildProfile, Play, PlaySettings, scene};
 use crate::temporal::mlp::{Mlp, MlpError, Training};
+use crate::thalamus::depth::DepthImage;
 
 /// One labelled frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,6 +30,8 @@ pub struct PersonSample {
     pub gesture: Option<Gesture>,
     /// Whether the face shows (the truth's).
     pub face: bool,
+    /// What covers the head.
+    pub cover: [f32; 2],
 }
 
 /// Why collecting failed.
@@ -82,6 +85,7 @@ pub fn collect(
     let scene = scene(seed, profile).map_err(|e| bad(e.to_string()))?;
     let mut play = Play::new(scene, seed, settings).map_err(|e| bad(e.to_string()))?;
     let mut history = History::new();
+    let mut depth = DepthImage::new(bica_hw::camera::RGB);
     let mut out = Vec::new();
     let frames = (seconds * 30.0).round() as u64;
     for _ in 0..frames {
@@ -92,6 +96,8 @@ pub fn collect(
             continue;
         };
         history.push(&mut feat);
+        // a frame's depth is the camera's size by type
+        let _ = depth.convert(&f.kinect.depth);
         out.push(PersonSample {
             scene: seed,
             profile,
@@ -99,6 +105,7 @@ pub fn collect(
             features: feat.values,
             gesture: held_gesture(f.truth, f.t_s),
             face: f.truth.person_count > 0 && f.truth.people[0].face_visible != 0,
+            cover: head_cover(&depth, feat.head),
         });
     }
     Ok(out)
@@ -137,7 +144,7 @@ pub fn train(
     let (gesture, _) = Mlp::train(&gx, &gy, GESTURES.len(), t)?;
     let fx: Vec<Vec<f32>> = samples
         .iter()
-        .map(|s| face_inputs(&s.features).to_vec())
+        .map(|s| face_inputs(&s.features, s.cover).to_vec())
         .collect();
     let fy: Vec<usize> = samples.iter().map(|s| usize::from(s.face)).collect();
     let (face, _) = Mlp::train(&fx, &fy, FACE_CLASSES.len(), t)?;

@@ -1,0 +1,56 @@
+//! The person's recognition on the simulated child at play, on seeds the networks were not
+//! trained on (they were on 1000-1019): the child's answers are recognised as what the child
+//! did (or as time-outs), and the face's presence matches the world's truth frame by frame.
+
+use bica_perception::gestures::model::PeopleModels;
+use bica_perception::gestures::scoring::{PlayScore, score_play};
+use bica_perception::play::ChildProfile;
+
+#[test]
+fn the_childs_answers_and_face_are_seen_on_new_seeds() {
+    let models = PeopleModels::embedded().unwrap();
+    let mut total = PlayScore::default();
+    for profile in ChildProfile::BOTH {
+        let s = score_play(7100, profile, 34.0, &models).unwrap();
+        for o in &s.outcomes {
+            eprintln!(
+                "{}: asked {:?}, did {:?} after {:?} s, seen {:?} after {:.2} s (error {:.1})",
+                profile.name(),
+                o.answer.asked,
+                o.performed,
+                o.performed_after_s,
+                o.answer.gesture,
+                o.answer.response_time_s,
+                o.answer.error
+            );
+        }
+        total.add(&s);
+    }
+    // three requests a play
+    assert_eq!(total.outcomes.len(), 6);
+    let right = total.outcomes.iter().filter(|o| o.recognised()).count();
+    assert!(right >= 5, "{right} of 6 answers recognised");
+    for o in total.outcomes.iter().filter(|o| o.recognised()) {
+        // a right answer is the asked gesture with a small error, a wrong one a large error
+        if o.answer.correct {
+            assert!(o.answer.error < 30.0, "{o:?}");
+        } else if o.answer.gesture.is_some() {
+            assert!(o.answer.error > 50.0, "{o:?}");
+        }
+        // perception's onset follows the truth's start: the body takes time to get there
+        if let Some(t) = o.performed_after_s {
+            assert!(o.answer.response_time_s >= t - 0.1, "{o:?}");
+            assert!(o.answer.response_time_s < t + 2.5, "{o:?}");
+        }
+    }
+    assert!(
+        total.face_share() > 0.9,
+        "face right in {:.3}",
+        total.face_share()
+    );
+    assert!(
+        total.held_share() > 0.85,
+        "gestures right in {:.3}",
+        total.held_share()
+    );
+}
