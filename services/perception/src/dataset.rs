@@ -27,11 +27,17 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::thalamus::depth::DepthImage;
 use crate::thalamus::hsv::HsvImage;
-use crate::visual_cortex::table::{TableFinder, TableSearch};
+use crate::visual_cortex::table::{Table, TableFinder, TableSearch};
 use crate::visual_cortex::{Object, VisualCortex, VisualSettings};
 
-/// Side of an object's mask patch (pixels): the CNN's input.
+/// Side of an object's patches (pixels): the CNN's input.
 pub const PATCH: usize = 16;
+
+/// The dataset file's first line: a change of columns makes a new version.
+pub const CSV_VERSION_LINE: &str = "# bica perception dataset, version 2";
+
+/// The column names (the file's second line).
+pub const CSV_HEADER: &str = "scene,frame,colour,shape,r,g,b,dx_m,dy_m,ratio,fill,height_m,flat_top,pixels,patch,colour_patch,height_patch";
 
 /// One labelled object.
 #[derive(Debug, Clone, PartialEq)]
@@ -59,6 +65,11 @@ pub struct Sample {
     /// Its mask in a square about its bounding box's centre, the box's longer side across,
     /// resampled to `PATCH` x `PATCH`; row-major, 1 set.
     pub patch: [u8; PATCH * PATCH],
+    /// The colour image's bytes (r, g, b) at the same places, 0 outside the mask.
+    pub colour_patch: [u8; PATCH * PATCH * 3],
+    /// Each place's height above the table (mm, at most 255), 0 outside the mask or where
+    /// depth has no reading.
+    pub height_patch: [u8; PATCH * PATCH],
 }
 
 /// Why a dataset could not be made.
@@ -249,6 +260,7 @@ impl Collector {
                 continue;
             };
             self.tally.labelled += 1;
+            let p = patches(o, labels, &f.rgb, &self.depth, &table, RGB.width);
             out.push(Sample {
                 scene: seed,
                 frame,
@@ -260,7 +272,9 @@ impl Collector {
                 height_m: o.height_m,
                 flat_top: o.flat_top,
                 pixels: o.pixels,
-                patch: patch(o, labels, RGB.width),
+                patch: p.mask,
+                colour_patch: p.colour,
+                height_patch: p.height,
             });
         }
         for (b, c) in blocks.iter().zip(covered) {
@@ -291,13 +305,36 @@ fn block_under(o: &Object, labels: &[u32], truth: &[u32], width: usize) -> Optio
     (n * 5 >= o.pixels * 4).then_some(k)
 }
 
-/// The object's mask patch (see [`Sample::patch`]).
-pub fn patch(o: &Object, labels: &[u32], width: usize) -> [u8; PATCH * PATCH] {
+/// An object's patches: its mask, colour and height at `PATCH` x `PATCH` places.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Patches {
+    /// See [`Sample::patch`].
+    pub mask: [u8; PATCH * PATCH],
+    /// See [`Sample::colour_patch`].
+    pub colour: [u8; PATCH * PATCH * 3],
+    /// See [`Sample::height_patch`].
+    pub height: [u8; PATCH * PATCH],
+}
+
+/// The object's patches (see [`Sample::patch`]): `labels` is the blob labelling the object
+/// came from, `rgb` the frame's colour image (packed bytes), rows of `width`.
+pub fn patches(
+    o: &Object,
+    labels: &[u32],
+    rgb: &[u8],
+    depth: &DepthImage,
+    table: &Table,
+    width: usize,
+) -> Patches {
     let [l, t, r, b] = o.bbox.map(|v| v as f32);
     let side = (r - l + 1.0).max(b - t + 1.0);
     let (cx, cy) = ((l + r + 1.0) / 2.0, (t + b + 1.0) / 2.0);
-    let mut out = [0u8; PATCH * PATCH];
-    for (k, p) in out.iter_mut().enumerate() {
+    let mut out = Patches {
+        mask: [0; PATCH * PATCH],
+        colour: [0; PATCH * PATCH * 3],
+        height: [0; PATCH * PATCH],
+    };
+    for k in 0..PATCH * PATCH {
         let (i, j) = ((k % PATCH) as f32, (k / PATCH) as f32);
         let x = cx + (i + 0.5) / PATCH as f32 * side - side / 2.0;
         let y = cy + (j + 0.5) / PATCH as f32 * side - side / 2.0;
@@ -305,20 +342,26 @@ pub fn patch(o: &Object, labels: &[u32], width: usize) -> [u8; PATCH * PATCH] {
             continue;
         }
         let (x, y) = (x as usize, y as usize);
-        if x < width
-            && let Some(&lab) = labels.get(y * width + x)
-        {
-            *p = u8::from(lab == o.label);
+        let at = y * width + x;
+        if x >= width || labels.get(at) != Some(&o.label) {
+            continue;
+        }
+        out.mask[k] = 1;
+        if let Some(c) = rgb.get(at * 3..at * 3 + 3) {
+            out.colour[k * 3..k * 3 + 3].copy_from_slice(c);
+        }
+        if let Some(p) = depth.point(x, y) {
+            // millimetres, kept off 0 (which means no reading) by the clamp's lower end
+            out.height[k] = (table.above(p) * 1000.0).round().clamp(1.0, 255.0) as u8;
         }
     }
     out
 }
 
-/// The samples as CSV: a header, then one line each; the patch as `PATCH * PATCH` digits.
+/// The samples as CSV: the version line, the header, then one line each; the mask patch as
+/// `PATCH * PATCH` digits, the colour and height patches as two hex digits a byte.
 pub fn to_csv(samples: &[Sample]) -> String {
-    let mut s = String::from(
-        "scene,frame,colour,shape,r,g,b,dx_m,dy_m,ratio,fill,height_m,flat_top,pixels,patch\n",
-    );
+    let mut s = format!("{CSV_VERSION_LINE}\n{CSV_HEADER}\n");
     for x in samples {
         let patch: String = x
             .patch
@@ -327,7 +370,7 @@ pub fn to_csv(samples: &[Sample]) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             x.scene,
             x.frame,
             x.colour.name(),
@@ -342,10 +385,33 @@ pub fn to_csv(samples: &[Sample]) -> String {
             x.height_m,
             x.flat_top,
             x.pixels,
-            patch
+            patch,
+            hex(&x.colour_patch),
+            hex(&x.height_patch)
         );
     }
     s
+}
+
+fn hex(bytes: &[u8]) -> String {
+    let mut s = String::with_capacity(bytes.len() * 2);
+    for b in bytes {
+        let _ = write!(s, "{b:02x}");
+    }
+    s
+}
+
+/// `text` as two hex digits a byte into `out`, or `None` if it is not exactly that.
+fn unhex(text: &str, out: &mut [u8]) -> Option<()> {
+    let t = text.as_bytes();
+    if t.len() != out.len() * 2 {
+        return None;
+    }
+    let digit = |c: u8| char::from(c).to_digit(16);
+    for (o, pair) in out.iter_mut().zip(t.chunks_exact(2)) {
+        *o = u8::try_from(digit(pair[0])? * 16 + digit(pair[1])?).ok()?;
+    }
+    Some(())
 }
 
 /// Why a dataset file was refused.
@@ -369,8 +435,24 @@ pub fn from_csv(origin: &str, text: &str) -> Result<Vec<Sample>, ParseError> {
     };
     let mut lines = text.lines().enumerate();
     match lines.next() {
-        Some((_, h)) if h.starts_with("scene,frame,colour,shape,") => {}
+        Some((_, v)) if v == CSV_VERSION_LINE => {}
+        Some((_, h)) if h.starts_with("scene,frame,colour,shape,") => {
+            return Err(fail(
+                1,
+                "a dataset of an older version (without the colour and height patches): make it again with `bica perception dataset`".into(),
+            ));
+        }
+        Some((_, v)) if v.starts_with("# bica perception dataset") => {
+            return Err(fail(
+                1,
+                format!("{v:?}: this build reads {CSV_VERSION_LINE:?}"),
+            ));
+        }
         _ => return Err(fail(1, "not a bica perception dataset (no header)".into())),
+    }
+    match lines.next() {
+        Some((_, h)) if h == CSV_HEADER => {}
+        _ => return Err(fail(2, format!("the header is not {CSV_HEADER:?}"))),
     }
     let mut out = Vec::new();
     for (i, line) in lines {
@@ -395,9 +477,11 @@ pub fn from_csv(origin: &str, text: &str) -> Result<Vec<Sample>, ParseError> {
             flat,
             pixels,
             patch,
+            colour_patch,
+            height_patch,
         ] = f[..]
         else {
-            return Err(fail(n, format!("{} fields, not 15", f.len())));
+            return Err(fail(n, format!("{} fields, not 17", f.len())));
         };
         let num = |name: &str, v: &str| -> Result<f32, ParseError> {
             v.parse::<f32>()
@@ -415,6 +499,20 @@ pub fn from_csv(origin: &str, text: &str) -> Result<Vec<Sample>, ParseError> {
         for (o, c) in bits.iter_mut().zip(patch.bytes()) {
             *o = c - b'0';
         }
+        let mut colours = [0u8; PATCH * PATCH * 3];
+        unhex(colour_patch, &mut colours).ok_or_else(|| {
+            fail(
+                n,
+                format!("the colour patch is not {} hex digits", colours.len() * 2),
+            )
+        })?;
+        let mut heights = [0u8; PATCH * PATCH];
+        unhex(height_patch, &mut heights).ok_or_else(|| {
+            fail(
+                n,
+                format!("the height patch is not {} hex digits", heights.len() * 2),
+            )
+        })?;
         out.push(Sample {
             scene: scene
                 .parse()
@@ -434,6 +532,8 @@ pub fn from_csv(origin: &str, text: &str) -> Result<Vec<Sample>, ParseError> {
                 .parse()
                 .map_err(|_| fail(n, format!("pixels {pixels:?}")))?,
             patch: bits,
+            colour_patch: colours,
+            height_patch: heights,
         });
     }
     Ok(out)
@@ -471,13 +571,30 @@ mod tests {
             flat_top: 0.4,
             pixels: 900,
             patch,
+            colour_patch: std::array::from_fn(|i| (i * 7 % 256) as u8),
+            height_patch: std::array::from_fn(|i| (i % 256) as u8),
         };
         let text = to_csv(&[s.clone(), s.clone()]);
         assert_eq!(from_csv("t", &text).unwrap(), vec![s.clone(), s]);
-        let header = text.lines().next().unwrap();
-        let bad = |line: &str| from_csv("f.csv", &format!("{header}\n{line}\n")).unwrap_err();
-        let good = text.lines().nth(1).unwrap();
-        assert_eq!(bad("1,2,3").line, 2);
+        let head = format!("{CSV_VERSION_LINE}\n{CSV_HEADER}");
+        let bad = |line: &str| from_csv("f.csv", &format!("{head}\n{line}\n")).unwrap_err();
+        let good = text.lines().nth(2).unwrap();
+        assert_eq!(bad("1,2,3").line, 3);
+        let last = good.rsplit(',').next().unwrap();
+        assert!(
+            bad(&good.replace(last, &last.replacen('0', "g", 1)))
+                .why
+                .contains("height patch")
+        );
+        // a file of the first version (no colour or height patch) is named as such
+        let old =
+            "scene,frame,colour,shape,r,g,b,dx_m,dy_m,ratio,fill,height_m,flat_top,pixels,patch\n";
+        assert!(
+            from_csv("old.csv", old)
+                .unwrap_err()
+                .why
+                .contains("older version")
+        );
         assert!(bad(&good.replace("purple", "pink")).why.contains("colour"));
         assert!(bad(&good.replace("0.6", "NaN")).why.contains("fill"));
         assert!(bad(&good.replace(",0001", ",0002")).why.contains("patch"));
