@@ -19,6 +19,7 @@
 
 pub mod attention;
 pub mod dataset;
+pub mod evaluate;
 pub mod parietal;
 pub mod pipeline;
 pub mod temporal;
