@@ -25,6 +25,7 @@ mod limbic_cmd;
 mod motor_cmd;
 mod neural_cmd;
 mod perception_cmd;
+mod perception_pictures;
 mod world_cmd;
 
 #[derive(Debug, Parser)]
@@ -70,7 +71,8 @@ enum Command {
         #[command(subcommand)]
         command: world_cmd::WorldCommand,
     },
-    /// Perception offline: labelled samples of the table's blocks from the simulated world.
+    /// Perception offline: labelled samples of the table's blocks from the simulated world, the
+    /// temporal lobe's networks trained on them, and its classifiers compared.
     Perception {
         #[command(subcommand)]
         command: perception_cmd::PerceptionCommand,

@@ -1,4 +1,5 @@
-//! `bica perception`: the perception stages offline: labelled samples from the simulated world.
+//! `bica perception`: the perception stages offline: labelled samples from the simulated world,
+//! the temporal lobe's networks trained on them, and its classifiers compared.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -8,6 +9,7 @@ use clap::Subcommand;
 use rayon::prelude::*;
 
 use bica_perception::dataset::{self, Collector, Sample, Tally};
+use bica_perception::evaluate::{self, Model, Settings, report};
 use bica_perception::temporal::mlp::{Mlp, Training};
 use bica_perception::temporal::models::{self, Models};
 use bica_shm_types::task::{Colour, Shape};
@@ -52,6 +54,81 @@ pub enum PerceptionCommand {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Compare the temporal lobe's classifiers (thesis Table 3.1): the MLP, an SVM, kNN, naive
+    /// Bayes and a decision tree on the MLP's features, and a small CNN on the objects' image
+    /// patches, each trained on one set and scored on another for colour and shape. Prints
+    /// the table (measured beside the thesis's figures) to stdout; with --report, writes
+    /// evaluation.md (the table, the confusion matrices, per-class ROC areas), roc.png and
+    /// confusion.png (the MLP's and CNN's, Fig 3.14).
+    ///
+    /// Either --train and --test (a test set made with other seeds, e.g. `bica perception
+    /// dataset --first-seed 5000`: scenes never used in training), or --data with a share of
+    /// its scenes held out.
+    Evaluate {
+        /// The training set (CSV from `bica perception dataset`).
+        #[arg(long, value_name = "FILE", requires = "test", conflicts_with = "data")]
+        train: Option<PathBuf>,
+        /// The test set.
+        #[arg(long, value_name = "FILE", requires = "train", conflicts_with = "data")]
+        test: Option<PathBuf>,
+        /// One dataset, split by scene into training and test sets.
+        #[arg(long, value_name = "FILE", required_unless_present = "train")]
+        data: Option<PathBuf>,
+        /// With --data: the share of its scenes held out for the test (0.05 to 0.9).
+        #[arg(long, default_value_t = 0.3)]
+        held_out: f64,
+        /// The seed of the split (with --data) and of every model's training.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The MLP's passes over the training samples.
+        #[arg(long, default_value_t = 200)]
+        epochs: usize,
+        /// The CNN's passes over the training samples.
+        #[arg(long, default_value_t = 30)]
+        cnn_epochs: usize,
+        /// The models to compare (comma-separated).
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "svm,knn,tree,bayes,mlp,cnn"
+        )]
+        models: Vec<ModelArg>,
+        /// A directory (created private to you; a symbolic link is refused) for
+        /// evaluation.md, roc.png and confusion.png; files there of those names are replaced.
+        #[arg(long, value_name = "DIR")]
+        report: Option<PathBuf>,
+    },
+}
+
+/// A model's name on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModelArg {
+    /// Support vector machine (RBF kernel, one against the rest).
+    Svm,
+    /// k nearest neighbours (k = 5).
+    Knn,
+    /// Decision tree (Gini).
+    Tree,
+    /// Gaussian naive Bayes.
+    Bayes,
+    /// The thesis's MLP (one hidden layer of 10).
+    Mlp,
+    /// The CNN on the image patches.
+    Cnn,
+}
+
+impl From<ModelArg> for Model {
+    fn from(m: ModelArg) -> Self {
+        match m {
+            ModelArg::Svm => Model::Svm,
+            ModelArg::Knn => Model::Knn,
+            ModelArg::Tree => Model::DecisionTree,
+            ModelArg::Bayes => Model::NaiveBayes,
+            ModelArg::Mlp => Model::Mlp,
+            ModelArg::Cnn => Model::Cnn,
+        }
+    }
 }
 
 pub fn run(command: PerceptionCommand) -> anyhow::Result<()> {
@@ -69,6 +146,184 @@ pub fn run(command: PerceptionCommand) -> anyhow::Result<()> {
             epochs,
             seed,
         } => train(&data, &out, held_out, epochs, seed),
+        PerceptionCommand::Evaluate {
+            train,
+            test,
+            data,
+            held_out,
+            seed,
+            epochs,
+            cnn_epochs,
+            models,
+            report,
+        } => {
+            let sets = match (train, test, data) {
+                (Some(train), Some(test), None) => Sets::Two { train, test },
+                (None, None, Some(data)) => Sets::Split {
+                    data,
+                    held_out,
+                    seed,
+                },
+                _ => anyhow::bail!("give either --train and --test, or --data"),
+            };
+            let mut ms: Vec<Model> = Vec::new();
+            for m in models {
+                let m = Model::from(m);
+                if !ms.contains(&m) {
+                    ms.push(m);
+                }
+            }
+            compare(&sets, seed, epochs, cnn_epochs, ms, report.as_deref())
+        }
+    }
+}
+
+/// Where `evaluate` takes its sets from.
+enum Sets {
+    /// A training and a test file.
+    Two { train: PathBuf, test: PathBuf },
+    /// One file split by scene.
+    Split {
+        data: PathBuf,
+        held_out: f64,
+        seed: u64,
+    },
+}
+
+fn compare(
+    sets: &Sets,
+    seed: u64,
+    epochs: usize,
+    cnn_epochs: usize,
+    models: Vec<Model>,
+    report_dir: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        (1..=100_000).contains(&epochs),
+        "--epochs must be 1 to 100000"
+    );
+    anyhow::ensure!(
+        (1..=10_000).contains(&cnn_epochs),
+        "--cnn-epochs must be 1 to 10000"
+    );
+    if let Some(dir) = report_dir {
+        // before the minutes of training: a report that cannot be written is said at once
+        prepare_report_dir(dir)?;
+    }
+    let (train_set, test_set, how) = match sets {
+        Sets::Two { train, test } => (
+            read_dataset(train)?,
+            read_dataset(test)?,
+            format!(
+                "trained on `{}`, tested on `{}`",
+                train.display(),
+                test.display()
+            ),
+        ),
+        Sets::Split {
+            data,
+            held_out,
+            seed,
+        } => {
+            anyhow::ensure!(
+                (0.05..=0.9).contains(held_out),
+                "--held-out must be 0.05 to 0.9, got {held_out}"
+            );
+            let samples = read_dataset(data)?;
+            let (a, b) = split(&samples, *held_out, *seed);
+            let (a, b): (Vec<Sample>, Vec<Sample>) = (
+                a.into_iter().cloned().collect(),
+                b.into_iter().cloned().collect(),
+            );
+            (
+                a,
+                b,
+                format!(
+                    "`{}` split by scene, {held_out} of its scenes held out for the test (seed {seed})",
+                    data.display()
+                ),
+            )
+        }
+    };
+    let train: Vec<&Sample> = train_set.iter().collect();
+    let test: Vec<&Sample> = test_set.iter().collect();
+    anyhow::ensure!(
+        !train.is_empty(),
+        "no training samples are left after the split"
+    );
+    anyhow::ensure!(!test.is_empty(), "no test samples are left after the split");
+    let settings = Settings {
+        mlp: Training {
+            epochs,
+            seed,
+            ..Training::default()
+        },
+        cnn: evaluate::cnn::CnnTraining {
+            epochs: cnn_epochs,
+            seed,
+            ..Default::default()
+        },
+        classifiers: evaluate::classifiers::ClassifierSettings {
+            seed,
+            ..Default::default()
+        },
+        models,
+    };
+    eprintln!(
+        "perception evaluate: {} training and {} test samples; {} models, colour and shape",
+        train.len(),
+        test.len(),
+        settings.models.len()
+    );
+    let e = evaluate::evaluate(&train, &test, &settings, &mut |line| {
+        eprintln!("perception evaluate: {line}");
+    })?;
+    if e.shared_scenes > 0 {
+        eprintln!(
+            "perception evaluate: warning: {} test scenes are also in the training set",
+            e.shared_scenes
+        );
+    }
+    print!("{}", report::table_text(&e));
+    if let Some(dir) = report_dir {
+        let mut pictures = Vec::new();
+        if crate::perception_pictures::roc(&dir.join("roc.png"), &e)? {
+            pictures.push(("roc.png", "ROC curves of the MLP and the CNN (Fig 3.14)"));
+        }
+        if crate::perception_pictures::confusion(&dir.join("confusion.png"), &e)? {
+            pictures.push(("confusion.png", "confusion matrices of the MLP and the CNN"));
+        }
+        let mut r = report::Report::new(
+            "bica perception evaluate",
+            format!(
+                "{how}; seed {seed}, MLP {epochs} epochs, CNN {cnn_epochs} epochs. Thesis figures: Table 3.1 (its own data: 122 samples)."
+            ),
+        );
+        r.push(report::classification_section(&e, &pictures));
+        let md = dir.join("evaluation.md");
+        bica_os::fs::write_private_atomically(&md, r.to_markdown().as_bytes())
+            .with_context(|| format!("writing {}", md.display()))?;
+        eprintln!("perception evaluate: report written to {}", md.display());
+    }
+    Ok(())
+}
+
+/// Makes the report's directory, private, refusing a symbolic link or a non-directory there.
+fn prepare_report_dir(dir: &std::path::Path) -> anyhow::Result<()> {
+    match std::fs::symlink_metadata(dir) {
+        Ok(m) if m.file_type().is_symlink() => {
+            anyhow::bail!(
+                "--report {}: a symbolic link; refusing to write through it",
+                dir.display()
+            )
+        }
+        Ok(m) if !m.is_dir() => anyhow::bail!("--report {}: not a directory", dir.display()),
+        Ok(_) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            bica_os::fs::create_private_dir_all(dir)
+                .with_context(|| format!("creating {}", dir.display()))
+        }
+        Err(e) => Err(e).with_context(|| format!("--report {}", dir.display())),
     }
 }
 

@@ -533,3 +533,74 @@ fn a_reader_that_went_away_ends_every_command_quietly() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn perception_evaluate_names_a_bad_file_and_refuses_a_linked_report() {
+    let dir = scratch("bica-evaluate");
+    let stderr = |args: &[&str]| {
+        let out = bica(args);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        String::from_utf8(out.stderr).unwrap()
+    };
+    let missing = dir.join("none.csv");
+    let e = stderr(&[
+        "perception",
+        "evaluate",
+        "--data",
+        missing.to_str().unwrap(),
+    ]);
+    assert!(
+        e.contains("reading the dataset") && e.contains("none.csv"),
+        "{e}"
+    );
+    assert!(!e.contains("panicked"), "{e}");
+    // a file of the first dataset version (no colour or height patches)
+    let old = dir.join("old.csv");
+    std::fs::write(
+        &old,
+        "scene,frame,colour,shape,r,g,b,dx_m,dy_m,ratio,fill,height_m,flat_top,pixels,patch\n",
+    )
+    .unwrap();
+    let e = stderr(&[
+        "perception",
+        "evaluate",
+        "--train",
+        old.to_str().unwrap(),
+        "--test",
+        old.to_str().unwrap(),
+    ]);
+    assert!(
+        e.contains("old.csv, line 1") && e.contains("older version"),
+        "{e}"
+    );
+    // a dataset with no samples
+    let empty = dir.join("empty.csv");
+    std::fs::write(
+        &empty,
+        format!(
+            "{}\n{}\n",
+            bica_perception::dataset::CSV_VERSION_LINE,
+            bica_perception::dataset::CSV_HEADER
+        ),
+    )
+    .unwrap();
+    let e = stderr(&["perception", "evaluate", "--data", empty.to_str().unwrap()]);
+    assert!(e.contains("no samples"), "{e}");
+    // --train without --test, or nothing at all
+    let e = stderr(&["perception", "evaluate", "--train", old.to_str().unwrap()]);
+    assert!(e.contains("--test"), "{e}");
+    let e = stderr(&["perception", "evaluate"]);
+    assert!(e.contains("--data"), "{e}");
+    // the report's directory through a symbolic link is refused, before any training
+    let link = dir.join("link");
+    std::os::unix::fs::symlink(&dir, &link).unwrap();
+    let e = stderr(&[
+        "perception",
+        "evaluate",
+        "--data",
+        empty.to_str().unwrap(),
+        "--report",
+        link.to_str().unwrap(),
+    ]);
+    assert!(e.contains("symbolic link"), "{e}");
+}

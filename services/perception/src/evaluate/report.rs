@@ -176,7 +176,7 @@ pub fn classification_section(e: &Evaluation, pictures: &[(&str, &str)]) -> Sect
     b += "\nAUC: the mean over the classes of the one-vs-rest area under the ROC curve, from the \
           model's scores (the MLP's and CNN's softmax, the SVM's decision values, kNN's votes, \
           the tree's leaf shares; naive Bayes gives classes only). Seconds: training and testing, \
-          both tasks.\n\n";
+          summed over the two tasks (which run on two threads at once).\n\n";
     b += "| model | colour reads | shape reads |\n|---|---|---|\n";
     for model in models_of(e) {
         let _ = writeln!(
