@@ -22,6 +22,7 @@
 
 pub mod attention;
 pub mod dataset;
+pub mod evaluate;
 pub mod gestures;
 pub mod parietal;
 pub mod pipeline;
