@@ -57,19 +57,20 @@ pub enum PerceptionCommand {
     /// Train the gesture and face networks (one hidden layer of 10, SGD with momentum) on the
     /// simulated child at play: each seed's scene with a child of each profile (normal, ADHD)
     /// answering the four games' requests, every frame labelled by the world's truth (the
-    /// gesture held, whether the face shows); write the file the daemon loads.
+    /// gesture held, whether the face shows); write the file the daemon loads. The embedded
+    /// networks were trained with these defaults.
     TrainPeople {
         /// The file to write (private to you; replaced if it exists).
         #[arg(long, value_name = "FILE")]
         out: PathBuf,
         /// Seeds to play (each with both profiles).
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, default_value_t = 16)]
         plays: u32,
         /// The first play's seed; the others follow it.
         #[arg(long, default_value_t = 1000)]
         first_seed: u64,
         /// Seconds of each play (5 to 600).
-        #[arg(long, default_value_t = 34.0)]
+        #[arg(long, default_value_t = 60.0)]
         seconds: f64,
         /// Passes over the training frames.
         #[arg(long, default_value_t = 300)]
