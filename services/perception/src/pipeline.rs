@@ -1,11 +1,10 @@
 //! One Kinect frame through the stages built so far: the thalamus, the table, the visual
 //! cortex, the temporal lobe's recognition of each object, the parietal lobe's pointing, and
 //! the person's gesture and face.
-//! Every buffer is sized at start; a frame allocates nothing (`tests/pipeline_no_alloc.rs`).
+//! Every buffer is sized at start; a frame allocates nothing (`tests/pipeline_world.rs`).
 
 use bica_hw::camera::RGB;
 use bica_shm_types::KinectFrame;
-use bica_shm_types::kinect::{MAX_SKELETONS, tracking};
 use bica_shm_types::task::{Colour, Shape};
 use glam::Vec3;
 
@@ -15,6 +14,7 @@ use crate::parietal::{Pointing, pointed_object, pointing};
 use crate::temporal::models::Models;
 use crate::thalamus::depth::DepthImage;
 use crate::thalamus::hsv::HsvImage;
+use crate::thalamus::{tracked_person, up_of};
 use crate::visual_cortex::table::{NoTable, Table, TableFinder, TableSearch};
 use crate::visual_cortex::{Object, VisualCortex, VisualSettings};
 
@@ -107,14 +107,8 @@ impl Pipeline {
             pointed: None,
             person: None,
         };
-        let n = (frame.skeleton_count as usize).min(MAX_SKELETONS);
-        let person = frame.skeletons[..n]
-            .iter()
-            .find(|s| s.state == tracking::TRACKED);
-        let up = Vec3::from_array(frame.accel)
-            .try_normalize()
-            .unwrap_or(Vec3::Y);
-        sight.person = self.person.see(person, up, &self.depth);
+        let person = tracked_person(frame);
+        sight.person = self.person.see(person, up_of(frame), &self.depth);
         let Ok(table) = sight.table else {
             return Ok(sight);
         };

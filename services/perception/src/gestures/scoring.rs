@@ -7,9 +7,10 @@ use bica_shm_types::task::Gesture;
 use super::PersonSense;
 use super::answers::{Answer, Answers};
 use super::model::PeopleModels;
-use super::training::{CollectError, held_gesture, person, up_of};
+use super::training::{CollectError, held_gesture};
 use crate::play::{ChildProfile, Play, PlaySettings, scene};
 use crate::thalamus::depth::DepthImage;
+use crate::thalamus::{tracked_person, up_of};
 
 /// Frames a gesture must be held to be an answer: half a second.
 pub const HOLD_FRAMES: usize = 15;
@@ -96,7 +97,7 @@ pub fn score_play(
         let f = play.step();
         // a frame's depth is the camera's size by type
         let _ = depth.convert(&f.kinect.depth);
-        let seen = sense.see(person(f.kinect), up_of(f.kinect), &depth);
+        let seen = sense.see(tracked_person(f.kinect), up_of(f.kinect), &depth);
         let truth = &f.truth.people[0];
         score.frames += 1;
         let face = f.truth.person_count > 0 && truth.face_visible != 0;

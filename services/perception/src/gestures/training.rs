@@ -3,17 +3,16 @@
 //! and whether the face shows. The gesture network learns each frame and its mirror image (the
 //! same gesture with the other hand or leg); the face network every frame with a skeleton.
 
-use bica_shm_types::kinect::tracking;
+use bica_shm_types::WorldTruth;
 use bica_shm_types::task::Gesture;
-use bica_shm_types::{KinectFrame, WorldTruth};
 use bica_world::people::gestures::reach_time;
-use glam::Vec3;
 
 use super::features::{FEATURES, History, frame_features, head_cover, mirrored};
 use super::model::{FACE_CLASSES, GESTURES, PeopleModels, face_inputs};
 use crate::play::{ChildProfile, Play, PlaySettings, scene};
 use crate::temporal::mlp::{Mlp, MlpError, Training};
 use crate::thalamus::depth::DepthImage;
+use crate::thalamus::{tracked_person, up_of};
 
 /// One labelled frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,21 +46,6 @@ pub enum CollectError {
     },
 }
 
-/// The camera's up from a frame's accelerometer (the camera's own y when it reads nothing).
-pub fn up_of(frame: &KinectFrame) -> Vec3 {
-    Vec3::from_array(frame.accel)
-        .try_normalize()
-        .unwrap_or(Vec3::Y)
-}
-
-/// The first fully tracked skeleton of a frame (the child: the play scene has one person).
-pub fn person(frame: &KinectFrame) -> Option<&bica_shm_types::kinect::Skeleton> {
-    let n = (frame.skeleton_count as usize).min(frame.skeletons.len());
-    frame.skeletons[..n]
-        .iter()
-        .find(|s| s.state == tracking::TRACKED)
-}
-
 /// The gesture the truth's first person holds at `t_s`: theirs once they have had its time to
 /// move into it, `None` before.
 pub fn held_gesture(truth: &WorldTruth, t_s: f64) -> Option<Gesture> {
@@ -90,7 +74,8 @@ pub fn collect(
     let frames = (seconds * 30.0).round() as u64;
     for _ in 0..frames {
         let f = play.step();
-        let Some(mut feat) = person(f.kinect).and_then(|s| frame_features(s, up_of(f.kinect)))
+        let Some(mut feat) =
+            tracked_person(f.kinect).and_then(|s| frame_features(s, up_of(f.kinect)))
         else {
             history.clear();
             continue;
