@@ -107,6 +107,12 @@ impl Walk {
     }
 }
 
+/// A face turned further than this from the camera counts as turned away, whatever of it
+/// still shows. Peek-a-boo's "absent" (thesis 4.3.2) is a child who hides or turns away; a
+/// face seen edge-on from 70-90 degrees is neither clearly one nor the other, and a truth
+/// that split such frames by a sliver of cheek would grade perception on noise.
+pub const FACE_TURNED_AWAY_DEG: f32 = 60.0;
+
 /// A person: their body, their behaviour's state, and their posture now.
 #[derive(Debug, Clone)]
 pub struct Person {
@@ -256,8 +262,9 @@ impl Person {
     }
 
     /// How many pixels of the colour image the face would fill were nothing in front of it:
-    /// the face's disc seen at its distance and angle (0 when it is turned away, behind the
-    /// camera or outside the image). `camera` is world from skeleton space.
+    /// the face's disc seen at its distance and angle. It is 0 when the face is behind the
+    /// camera, outside the image, or turned away: more than [`FACE_TURNED_AWAY_DEG`] from
+    /// the camera. `camera` is world from skeleton space.
     pub fn expected_face_pixels(
         &self,
         camera: &Affine3A,
@@ -276,7 +283,7 @@ impl Person {
             return 0;
         }
         let cos = n.dot(-p.normalize());
-        if cos <= 0.0 {
+        if cos < FACE_TURNED_AWAY_DEG.to_radians().cos() {
             return 0;
         }
         let r = body::FACE_RADII * self.props.head_radii.y;

@@ -701,10 +701,18 @@ fn a_face_is_visible_unless_hidden_or_turned_away() {
     assert!(!face_visible(e.div_ceil(2) - 1, expected), "less than half");
     assert!(!face_visible(e * 3 / 10, expected), "hands over most of it");
     assert!(!face_visible(0, expected), "out of sight");
-    // turned away: none expected
-    let back = scene_with("role = \"child\"\nposition = [1.8, 0.0]\nfacing_deg = 0\n");
-    let q = Person::new(&back.people[0], &back, 1);
-    assert_eq!(q.expected_face_pixels(&cam, &RGB), 0);
+    // turned from the camera: half-turned still shows a face; beyond 60 degrees or with the
+    // back to it, none is expected
+    let turned = |deg: f32| {
+        let s = scene_with(&format!(
+            "role = \"child\"\nposition = [1.8, 0.0]\nseated = true\nfacing_deg = {deg}\n"
+        ));
+        Person::new(&s.people[0], &s, 1).expected_face_pixels(&cam, &RGB)
+    };
+    assert!(turned(180.0 - 40.0) > expected / 2, "40 degrees off");
+    assert_eq!(turned(180.0 - 70.0), 0, "70 degrees off");
+    assert_eq!(turned(180.0 + 70.0), 0, "70 degrees off the other way");
+    assert_eq!(turned(0.0), 0, "the back to the camera");
 }
 
 #[test]
