@@ -99,6 +99,25 @@ vocabulary! {
     }
 }
 
+impl Game {
+    /// The gestures the game is made of (thesis 4.3): what it asks for, and the wrong answers
+    /// a child may give instead.
+    pub fn gestures(self) -> &'static [Gesture] {
+        match self {
+            Game::PeekABoo => &[Gesture::HideFace, Gesture::ShowFace, Gesture::Clapping],
+            Game::StandUpSitDown => &[Gesture::StandUp, Gesture::SitDown, Gesture::ArmsUp],
+            Game::JustImitate => &[
+                Gesture::ArmsUp,
+                Gesture::Clapping,
+                Gesture::Salute,
+                Gesture::ShowChest,
+                Gesture::ShowHead,
+            ],
+            Game::LearnOurBody => &[Gesture::ShowChest, Gesture::ShowHead, Gesture::ShowLeg],
+        }
+    }
+}
+
 vocabulary! {
     /// Colours of the table's blocks.
     Colour {
@@ -249,6 +268,23 @@ impl TaskRequest {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_game_asks_for_distinct_postural_gestures() {
+        for game in Game::ALL {
+            let g = game.gestures();
+            assert!(g.len() >= 3, "{game:?}: a wrong answer needs choices");
+            for (k, a) in g.iter().enumerate() {
+                assert!(!g[k + 1..].contains(a), "{game:?} repeats {a:?}");
+                assert!(
+                    !matches!(a, Gesture::Idle | Gesture::Distracted),
+                    "{game:?} asks for {a:?}"
+                );
+            }
+        }
+        assert!(Game::PeekABoo.gestures().contains(&Gesture::HideFace));
+        assert!(Game::StandUpSitDown.gestures().contains(&Gesture::SitDown));
+    }
 
     #[test]
     fn ids_and_names_round_trip_and_unknown_ids_are_refused() {

@@ -15,22 +15,6 @@ use bica_world::world::{World, WorldError};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-/// The gestures each game asks for (thesis 4.3).
-pub fn game_gestures(game: Game) -> &'static [Gesture] {
-    match game {
-        Game::PeekABoo => &[Gesture::HideFace, Gesture::ShowFace, Gesture::Clapping],
-        Game::StandUpSitDown => &[Gesture::StandUp, Gesture::SitDown, Gesture::ArmsUp],
-        Game::JustImitate => &[
-            Gesture::ArmsUp,
-            Gesture::Clapping,
-            Gesture::Salute,
-            Gesture::ShowChest,
-            Gesture::ShowHead,
-        ],
-        Game::LearnOurBody => &[Gesture::ShowChest, Gesture::ShowHead, Gesture::ShowLeg],
-    }
-}
-
 /// The child's group (thesis Tables 4.2, 4.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ChildProfile {
@@ -162,7 +146,7 @@ impl Play {
 
     fn ask(&mut self, t: f64) {
         let game = Game::ALL[self.rng.random_range(0..Game::ALL.len())];
-        let list = game_gestures(game);
+        let list = game.gestures();
         let mut gesture = list[self.rng.random_range(0..list.len())];
         // as the games' manager would: a seated child is asked to stand, a standing one to sit
         if matches!(gesture, Gesture::StandUp | Gesture::SitDown) {

@@ -71,22 +71,6 @@ pub const DEFAULT_TIMEOUT_S: f64 = 10.0;
 /// Speed of a walk off (m/s).
 const WALK_SPEED: f32 = 0.8;
 
-/// The gestures a game is made of, from which a wrong answer is chosen.
-fn game_gestures(game: Game) -> &'static [Gesture] {
-    match game {
-        Game::PeekABoo => &[Gesture::HideFace, Gesture::ShowFace, Gesture::Clapping],
-        Game::StandUpSitDown => &[Gesture::StandUp, Gesture::SitDown, Gesture::ArmsUp],
-        Game::JustImitate => &[
-            Gesture::ArmsUp,
-            Gesture::Clapping,
-            Gesture::Salute,
-            Gesture::ShowChest,
-            Gesture::ShowHead,
-        ],
-        Game::LearnOurBody => &[Gesture::ShowChest, Gesture::ShowHead, Gesture::ShowLeg],
-    }
-}
-
 /// The words of the same kind as `w` (colours, shapes, yes/no, digits), as an id range.
 fn word_kind(w: Word) -> (u32, u32) {
     match w.id() {
@@ -363,7 +347,7 @@ impl Person {
             let o = (object.unwrap_or(0) + k) % self.object_count;
             return (asked, Some(o));
         }
-        let list = game_gestures(game);
+        let list = game.gestures();
         let n = list.iter().filter(|g| **g != asked).count();
         if n == 0 {
             return (Gesture::Distracted, None);
