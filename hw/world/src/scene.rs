@@ -177,6 +177,31 @@ pub enum Role {
     Teacher,
 }
 
+/// How a scripted person answers one request (a scene's `answers`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// The asked gesture.
+    Right,
+    /// Another of the game's gestures (another object, another word).
+    Wrong,
+    /// Nothing: the request times out.
+    Silent,
+}
+
+impl Outcome {
+    /// Its name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Right => "right",
+            Outcome::Wrong => "wrong",
+            Outcome::Silent => "none",
+        }
+    }
+}
+
+/// Most entries a scene's `answers` script may hold.
+pub const MAX_SCRIPTED_ANSWERS: usize = 1024;
+
 /// Whose success rates and response times a person has (thesis Tables 4.2, 4.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Profile {
@@ -221,6 +246,10 @@ pub struct PersonConfig {
     pub chair: Option<Chair>,
     /// Their voice in the word bank (taken modulo the bank's voices); `None`: chosen by the seed.
     pub voice: Option<u8>,
+    /// A script of outcomes: the n-th request they take is answered as its n-th entry, the
+    /// last repeated. Empty: each outcome is drawn from the profile's success rate. Response
+    /// times are drawn from the profile either way.
+    pub answers: Vec<Outcome>,
 }
 
 /// What the seed varies, and how much (uniform within +- each).
@@ -399,6 +428,8 @@ struct FilePerson {
     chair: Option<FileChairOrBool>,
     #[serde(default)]
     voice: Option<u8>,
+    #[serde(default)]
+    answers: Vec<String>,
 }
 
 #[derive(Deserialize)]
@@ -855,6 +886,30 @@ impl Scene {
                     "too close to the table (keep 0.25 m from its edge)",
                 );
             }
+            if p.answers.len() > MAX_SCRIPTED_ANSWERS {
+                return c.fail(
+                    format!("{path}.answers"),
+                    format!(
+                        "{} entries (at most {MAX_SCRIPTED_ANSWERS}; the last one repeats)",
+                        p.answers.len()
+                    ),
+                );
+            }
+            let mut answers = Vec::with_capacity(p.answers.len());
+            for (k, a) in p.answers.iter().enumerate() {
+                match [Outcome::Right, Outcome::Wrong, Outcome::Silent]
+                    .into_iter()
+                    .find(|o| o.name() == a)
+                {
+                    Some(o) => answers.push(o),
+                    None => {
+                        return c.fail(
+                            format!("{path}.answers[{k}]"),
+                            format!("unknown outcome {a:?} (right, wrong or none)"),
+                        );
+                    }
+                }
+            }
             people.push(PersonConfig {
                 role,
                 profile,
@@ -865,6 +920,7 @@ impl Scene {
                 height_m,
                 chair,
                 voice: p.voice,
+                answers,
             });
         }
         Ok(Scene {
@@ -1204,6 +1260,26 @@ mod tests {
         let e = err("[[people]]\nrole = \"teacher\"\nposition = [1.3, -0.9]\nseated = true\n");
         assert!(e.contains("people[0].seated"), "{e}");
         assert!(err("seed = [").contains("not a TOML scene"));
+        let e = err(
+            "[[people]]\nrole = \"child\"\nposition = [1.8, 0]\nanswers = [\"right\", \"maybe\"]\n",
+        );
+        assert!(
+            e.contains("people[0].answers[1]") && e.contains("maybe"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_script_of_answers_is_read_in_order() {
+        let s = Scene::from_toml(
+            "t",
+            "[[people]]\nrole = \"child\"\nposition = [1.8, 0]\n\
+             answers = [\"right\", \"wrong\", \"none\", \"right\"]\n",
+        )
+        .unwrap();
+        use Outcome::*;
+        assert_eq!(s.people[0].answers, [Right, Wrong, Silent, Right]);
+        assert!(Scene::embedded().people[0].answers.is_empty());
     }
 
     #[test]

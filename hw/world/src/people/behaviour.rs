@@ -24,7 +24,7 @@ use super::body::{self, Looks, Placement, Pose, Proportions};
 use super::gestures::{self, GestureCtx};
 use super::profiles;
 use super::{Pending, Person, Walk};
-use crate::scene::{PersonConfig, Role, Scene};
+use crate::scene::{Outcome, PersonConfig, Role, Scene};
 
 /// A person's answer to a request.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -156,6 +156,8 @@ impl Person {
             pending: None,
             last_request: 0,
             answering: 0,
+            script: config.answers.clone(),
+            taken: 0,
             answer: None,
             said: None,
             t: 0.0,
@@ -297,7 +299,15 @@ impl Person {
             .then_some(r.object as usize);
         let word = (r.word != NONE).then(|| Word::from_id(r.word)).flatten();
         let f = profiles::figures(self.profile, game, asker);
-        let success = profiles::draw_success(&mut self.rng, &f);
+        let scripted = self.script.last().map(|&last| {
+            let o = self.script.get(self.taken).copied().unwrap_or(last);
+            self.taken += 1;
+            o
+        });
+        let success = match scripted {
+            Some(o) => o == Outcome::Right,
+            None => profiles::draw_success(&mut self.rng, &f),
+        };
         let rt = profiles::draw_response_s(&mut self.rng, self.profile, &f);
         let timeout = if r.timeout_ms > 0 {
             f64::from(r.timeout_ms) / 1000.0
@@ -306,10 +316,13 @@ impl Person {
         };
         let (gesture, obj, correct, said) = if success {
             (Some(asked), object, true, word)
-        } else if self
-            .rng
-            .random_bool(profiles::drift(self.profile).wrong_gesture)
-        {
+        } else if scripted.map_or_else(
+            || {
+                self.rng
+                    .random_bool(profiles::drift(self.profile).wrong_gesture)
+            },
+            |o| o == Outcome::Wrong,
+        ) {
             let (g, o) = self.wrong_gesture(game, asked, object);
             (Some(g), o, false, word.map(|w| self.wrong_word(w)))
         } else {

@@ -145,6 +145,9 @@ pub struct Person {
     pending: Option<Pending>,
     last_request: u32,
     answering: u32,
+    /// The scene's script of outcomes, and how many requests they have taken.
+    script: Vec<crate::scene::Outcome>,
+    taken: usize,
     answer: Option<Answer>,
     said: Option<(Word, f64)>,
     // now

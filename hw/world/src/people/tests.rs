@@ -866,3 +866,44 @@ fn look_through_the_default_camera() {
     shot("stand_up", Some(Gesture::StandUp));
     shot("show_leg", Some(Gesture::ShowLeg));
 }
+
+#[test]
+fn a_scripted_child_answers_as_the_script_says_and_repeats_its_last_entry() {
+    let s = scene_with(
+        "role = \"child\"\nprofile = \"adhd\"\nposition = [1.8, 0.0]\n\
+         answers = [\"right\", \"right\", \"wrong\", \"none\", \"wrong\"]\n",
+    );
+    let mut p = Person::new(&s.people[0], &s, 3);
+    let asked = Gesture::ShowHead;
+    let mut t = 0.0;
+    // right, right, wrong, none, wrong, then wrong again (the last entry repeats)
+    let want = [
+        Some(true),
+        Some(true),
+        Some(false),
+        None,
+        Some(false),
+        Some(false),
+    ];
+    for (k, want) in (1..).zip(want) {
+        let mut waited = 0;
+        while !p.at_place() {
+            t += 0.5;
+            p.update(t, None);
+            waited += 1;
+            assert!(waited < 400, "the child never came back");
+        }
+        let r = request(k, Game::LearnOurBody, asked, None, Asker::Robot);
+        p.update(t, Some(&r));
+        for _ in 0..16 {
+            t += 1.0;
+            p.update(t, Some(&r));
+        }
+        let got = p.answer().filter(|a| a.request == k);
+        assert_eq!(got.map(|a| a.correct), want, "request {k}: {got:?}");
+        if let Some(a) = got {
+            assert_eq!(a.gesture == asked, a.correct, "request {k}: {a:?}");
+            assert!(Game::LearnOurBody.gestures().contains(&a.gesture));
+        }
+    }
+}
