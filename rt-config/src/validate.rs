@@ -375,9 +375,10 @@ mod tests {
             at("limbic") < at("motor") && at("world") < at("motor"),
             "{order:?}"
         );
-        // the world, limbic and motor from the defaults (the Kinect's test pattern is off), and
-        // the two here
+        assert!(at("world") < at("perception"), "{order:?}");
+        // the world, perception, limbic and motor from the defaults (the Kinect's test pattern
+        // is off), and the two here
         assert!(!order.iter().any(|d| d == "kinect"), "{order:?}");
-        assert_eq!(order.len(), 5, "{order:?}");
+        assert_eq!(order.len(), 6, "{order:?}");
     }
 }

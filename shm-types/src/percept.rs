@@ -15,9 +15,10 @@ pub const NONE: u32 = u32::MAX;
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable, ZeroCopySend)]
 pub struct ObjectPercept {
-    /// Colour feature [r, g, b], 0..1.
+    /// Colour feature [r, g, b]: the mean colour over its brightest channel, the largest 1.
     pub colour: [f32; 3],
-    /// Shape feature [dx, dy, dx/dy] in pixels and their ratio.
+    /// Shape feature [dx, dy, dx/dy]: the bounding box's width and height on the table
+    /// (metres) and their ratio.
     pub shape: [f32; 3],
     /// Location: image x, y (pixels) and depth z (metres).
     pub location: [f32; 3],
@@ -27,6 +28,14 @@ pub struct ObjectPercept {
     pub shape_class: u32,
     /// Classifier confidence of the two classes, 0..1.
     pub confidence: f32,
+    /// The mean of its points in the Kinect's skeleton space (metres: x left, y up, z out of
+    /// the camera).
+    pub position: [f32; 3],
+    /// Where it stands on the table top: along the camera's forward direction and across (to
+    /// the camera's left), metres.
+    pub on_table: [f32; 2],
+    /// Reserved, zero.
+    pub reserved: u32,
 }
 
 /// One perception result.
@@ -42,33 +51,47 @@ pub struct PerceptFrame {
     pub objects: [ObjectPercept; MAX_OBJECTS],
     /// Valid entries of `objects`.
     pub object_count: u32,
-    /// Recognised postural gesture of the partner, or [`NONE`] (thesis 4.2.1).
+    /// The partner's postural gesture in this frame, or [`NONE`] when no one is tracked
+    /// (thesis 4.2.1).
     pub gesture: u32,
-    /// Error of the recognised gesture (larger = worse).
+    /// The latest answer's gesture error, 0..100, larger = worse (thesis 4.2.1, eq 4.2's input).
     pub gesture_error: f32,
-    /// Partner's response time to the last request, seconds.
+    /// The latest answer's response time: from its request to the gesture's onset, seconds
+    /// (eq 4.1's input); the time-out for a request left unanswered.
     pub response_time_s: f32,
     /// Partner's hand-pointing angle and head direction (radians): [pointing, head yaw, head pitch].
     pub pointing: [f32; 3],
     /// Recognised spoken word, or [`NONE`] (thesis 3.3.2.3).
     pub spoken_label: u32,
-    /// 1 when the recognised object equals the spoken label (the TF event bit), else 0.
+    /// The latest answer's TF bit: 1 when it was what was asked, else 0.
     pub tf_event: u32,
     /// Joint-attention pointing error x_r^h (eq 3.3), metres, [x, y].
     pub pointing_error: [f32; 2],
-    /// Windowed performance p (eq 3.4).
+    /// Windowed performance p (eq 3.4) over the answers so far.
     pub performance: f32,
-    /// Number of the partner's latest answer (its gesture, error, response time and TF bit are
-    /// the fields above); it grows by one per answer, 0 before the first. A consumer that sees
-    /// it change has a new event; repeated frames of one answer carry the same number.
+    /// Number of the partner's latest answer; the `answer_*` fields, `gesture_error`,
+    /// `response_time_s` and `tf_event` describe it. It grows by one per answer, 0 before the
+    /// first. A consumer that sees it change has a new event; repeated frames of one answer
+    /// carry the same number.
     pub answer: u32,
     /// 1 when a face is in view (peek-a-boo), else 0.
     pub face_present: u32,
     /// The object the partner attends to (index into `objects`), or [`NONE`].
     pub attention_object: u32,
+    /// The `TaskRequest` number the latest answer answers (0 before the first).
+    pub answer_request: u32,
+    /// The gesture the latest answer's request asked for, or [`NONE`].
+    pub answer_asked: u32,
+    /// The gesture the partner answered with, or [`NONE`] when the request timed out.
+    pub answer_gesture: u32,
+    /// The likelihood of `gesture` in this frame, 0..1.
+    pub gesture_probability: f32,
     /// Reserved, zero.
     pub reserved: u32,
+    /// When the latest answer was complete: its Kinect frame's capture time (ns, the
+    /// system's monotonic clock), 0 before the first.
+    pub answered_ns: u64,
 }
-crate::impl_frame!(PerceptFrame, "bica.PerceptFrame", 2);
-crate::assert_frame_size!(ObjectPercept, 48);
-crate::assert_frame_size!(PerceptFrame, 32 + 8 + 8 * 48 + 64);
+crate::impl_frame!(PerceptFrame, "bica.PerceptFrame", 3);
+crate::assert_frame_size!(ObjectPercept, 72);
+crate::assert_frame_size!(PerceptFrame, 32 + 8 + 8 * 72 + 88);

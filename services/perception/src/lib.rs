@@ -14,6 +14,8 @@
 //! - [`gestures`] (4.2.1, 4.3.2): the person's gesture, their face's presence, their answers to
 //!   the games' requests.
 //! - [`pipeline`]: one frame through all of the above, allocation-free.
+//! - [`percept`]: a frame's sight and the partner's answers as the `PerceptFrame`.
+//! - [`daemon`]: the `bica-perception` daemon's task around all of it.
 //! - [`dataset`]: labelled objects from the simulated world, for the temporal lobe's models.
 //! - [`play`]: the world's child in scripted games, for the gesture, face and answer stages.
 
@@ -21,10 +23,12 @@
 #![warn(missing_docs)]
 
 pub mod attention;
+pub mod daemon;
 pub mod dataset;
 pub mod evaluate;
 pub mod gestures;
 pub mod parietal;
+pub mod percept;
 pub mod pipeline;
 pub mod play;
 pub mod temporal;
