@@ -10,6 +10,8 @@
 //!   reads of 18 virtual AX-12A servos at 1 Mbps, against the wire's limit).
 //! - [`world`]: the limbic tick's execution time without and with the simulated world beside it
 //!   (`bica bench world`).
+//! - [`perception`]: the limbic tick's execution time without and with perception's loop
+//!   beside it, and perception's own tick (`bica bench perception`).
 //! - [`idle`]: idle-state residency of the CPUs during a run, and a per-CPU wake-up latency.
 //! - [`hgrm`]: HdrHistogram's percentile-distribution text format.
 //! - [`plot`]: the latency picture.
@@ -20,6 +22,7 @@ pub mod hgrm;
 pub mod idle;
 pub mod limbic;
 pub mod load;
+pub mod perception;
 pub mod plot;
 pub mod probe;
 pub mod servos;

@@ -1,6 +1,7 @@
 //! The harnesses' pictures: percentile distributions (HdrHistogram style, x = "nines") of the two
 //! loops' wake-up latency and of the two frames' transport latency; of the limbic tick's
-//! execution time and wake-up latency.
+//! execution time and wake-up latency; of the limbic tick beside perception and perception's
+//! own.
 
 use std::path::Path;
 
@@ -74,6 +75,36 @@ pub fn draw_limbic(
             ("wake-up latency", wake, &RED),
         ],
         &[("execution budget (p99)", budget_us)],
+    )?;
+    root.present().map_err(|e| anyhow!("{e:?}"))?;
+    Ok(())
+}
+
+/// The perception harness's picture: the limbic tick's execution time without and with
+/// perception beside it, and perception's own tick against its budget, side by side.
+pub fn draw_perception(
+    path: &Path,
+    without: &Histogram<u64>,
+    with: &Histogram<u64>,
+    perception: &Histogram<u64>,
+) -> anyhow::Result<()> {
+    let root = BitMapBackend::new(path, (1400, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
+    let (left, right) = root.split_horizontally(700);
+    panel(
+        &left,
+        "limbic tick execution time, 1 kHz",
+        &[
+            ("without perception", without, &BLUE),
+            ("with perception", with, &RED),
+        ],
+        &[],
+    )?;
+    panel(
+        &right,
+        "perception tick execution time, 30 Hz",
+        &[("perception", perception, &GREEN)],
+        &[("budget (p99)", crate::perception::PERCEPTION_BUDGET_US)],
     )?;
     root.present().map_err(|e| anyhow!("{e:?}"))?;
     Ok(())

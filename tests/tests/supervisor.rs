@@ -14,6 +14,8 @@ const FAST: &str = "[supervisor]\nstatus_interval_ms = 200\n\
                     [daemons.kinect]\nenabled = true\n[daemons.world]\nenabled = false\n";
 /// The motor daemon on servos of its own (there is no world to give it a port).
 const VIRTUAL_MOTOR: &str = "[daemons.motor]\nargs = [\"--port\", \"virtual\"]\n";
+/// Perception left out where a test supervises other daemons (it would only see the pattern).
+const NO_PERCEPTION: &str = "[daemons.perception]\nenabled = false\n";
 
 fn is(v: &serde_json::Value, event: &str, daemon: &str) -> bool {
     v["event"] == event && v["daemon"] == daemon
@@ -32,7 +34,7 @@ fn pid_of(v: &serde_json::Value) -> i32 {
 
 #[test]
 fn a_killed_daemon_is_restarted_within_a_second_and_its_shared_memory_cleaned() {
-    let sys = System::new("sigkill", &format!("{FAST}{VIRTUAL_MOTOR}"));
+    let sys = System::new("sigkill", &format!("{FAST}{VIRTUAL_MOTOR}{NO_PERCEPTION}"));
     let mut sup = sys.supervisor();
     let first = sup.wait_json("kinect started", SOON, |v| is(v, "started", "kinect"));
     sup.wait_json("kinect running", SOON, |v| running(v, &["kinect"]));
@@ -76,7 +78,7 @@ fn a_killed_daemon_is_restarted_within_a_second_and_its_shared_memory_cleaned() 
 
 #[test]
 fn a_hung_daemon_is_detected_and_restarted() {
-    let sys = System::new("hang", &format!("{FAST}{VIRTUAL_MOTOR}"));
+    let sys = System::new("hang", &format!("{FAST}{VIRTUAL_MOTOR}{NO_PERCEPTION}"));
     let mut sup = sys.supervisor();
     let first = sup.wait_json("kinect started", SOON, |v| is(v, "started", "kinect"));
     sup.wait_json("kinect running", SOON, |v| running(v, &["kinect"]));
@@ -144,7 +146,9 @@ fn a_second_run_after_a_crashed_one_starts_cleanly() {
     // up the dead node itself, before the second run can show that it does.
     let sys = System::new(
         "crash",
-        &format!("{FAST}[daemons.limbic]\nenabled = false\n[daemons.motor]\nenabled = false\n"),
+        &format!(
+            "{FAST}[daemons.limbic]\nenabled = false\n[daemons.motor]\nenabled = false\n{NO_PERCEPTION}"
+        ),
     );
     let mut crashed = sys.supervisor();
     let kinect = crashed.wait_json("kinect started", SOON, |v| is(v, "started", "kinect"));
@@ -177,7 +181,7 @@ fn an_exhausted_restart_budget_stops_the_system_with_an_error() {
     let sys = System::new(
         "budget",
         &format!(
-            "{FAST}{VIRTUAL_MOTOR}[supervisor.restart]\nmax_restarts = 2\nbackoff_initial_ms = 50\n\
+            "{FAST}{VIRTUAL_MOTOR}{NO_PERCEPTION}[supervisor.restart]\nmax_restarts = 2\nbackoff_initial_ms = 50\n\
              [daemons.flaky]\nbinary = \"@FIXTURE@\"\nperiod_us = 10000\nargs = [\"--exit-after-ms\", \"100\"]\n"
         ),
     );
@@ -255,7 +259,7 @@ fn a_misspelt_config_key_is_named_and_nothing_starts() {
 
 #[test]
 fn without_real_time_privileges_the_system_runs_and_says_so_once() {
-    let sys = System::new("noprivs", &format!("{FAST}{VIRTUAL_MOTOR}"));
+    let sys = System::new("noprivs", &format!("{FAST}{VIRTUAL_MOTOR}{NO_PERCEPTION}"));
     // Drop CAP_SYS_NICE and CAP_IPC_LOCK and set RLIMIT_RTPRIO to 0: what an ordinary user has.
     let mut cmd = Command::new("prlimit");
     cmd.args([
@@ -291,7 +295,7 @@ fn without_real_time_privileges_the_system_runs_and_says_so_once() {
 }
 
 /// Only kinect: fewer processes where a test looks at one system's files.
-const KINECT_ONLY: &str = "[daemons.limbic]\nenabled = false\n[daemons.motor]\nenabled = false\n";
+const KINECT_ONLY: &str = "[daemons.limbic]\nenabled = false\n[daemons.motor]\nenabled = false\n[daemons.perception]\nenabled = false\n";
 
 /// Run directories (`run-*`) in a system's `ipc.root`.
 fn run_dirs(sys: &System) -> Vec<std::path::PathBuf> {
@@ -416,7 +420,10 @@ fn a_missing_daemon_binary_leaves_no_run_directory_behind() {
 #[test]
 fn other_users_can_neither_open_bica_files_nor_stop_node_creation() {
     // The whole default system: the limbic and motor daemons' listeners add event sockets.
-    let sys = System::private("otheruser", &format!("{FAST}{VIRTUAL_MOTOR}"));
+    let sys = System::private(
+        "otheruser",
+        &format!("{FAST}{VIRTUAL_MOTOR}{NO_PERCEPTION}"),
+    );
     let mut sup = sys.supervisor();
     let kinect = sup.wait_json("kinect started", SOON, |v| is(v, "started", "kinect"));
     sup.wait_json("all running", SOON, |v| {

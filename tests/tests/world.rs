@@ -199,7 +199,8 @@ fn a_robot_that_starts_sitting_stays_sitting_through_the_motor_start() {
         "world-sitting",
         "[supervisor]\nstatus_interval_ms = 200\n\
          [daemons.world]\nargs = [\"--pose\", \"sitting\"]\n\
-         [daemons.limbic]\nenabled = false\n",
+         [daemons.limbic]\nenabled = false\n\
+         [daemons.perception]\nenabled = false\n",
     );
     let ipc = sys.ipc("test");
     let mut status = sys.subscriber::<WorldStatus>(&ipc, "world_status");
@@ -216,6 +217,7 @@ fn the_child_answers_a_request_and_the_truth_says_so() {
         "world-request",
         "[supervisor]\nstatus_interval_ms = 200\n\
          [daemons.limbic]\nenabled = false\n\
+         [daemons.perception]\nenabled = false\n\
          [daemons.motor]\nenabled = false\n",
     );
     let ipc = sys.ipc("test");

@@ -127,6 +127,10 @@ enum BenchCommand {
     /// Limbic deadline harness: the limbic system's tick in a 1 kHz SCHED_FIFO loop, fed a
     /// scripted session of answers, under the same load; execution-time and wake-up histograms.
     Limbic(bica_bench::limbic::LimbicArgs),
+    /// Perception beside the limbic loop: the limbic tick's execution time in alternating
+    /// segments without and with perception's 30 Hz loop (the daemon's tick over rendered world
+    /// frames), and perception's own tick time against its 10 ms budget.
+    Perception(bica_bench::perception::PerceptionArgs),
     /// The limbic tick (1 kHz, SCHED_FIFO) in alternating segments without and with the
     /// simulated world running beside it (`bica world run`), in one run.
     World(bica_bench::world::WorldArgs),
@@ -252,6 +256,13 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             // the configuration is checked here; the load process reads it
             load_config(cli.config.as_deref())?;
             bica_bench::limbic::run(cli.config.as_deref(), &args)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench {
+            command: BenchCommand::Perception(args),
+        } => {
+            load_config(cli.config.as_deref())?;
+            bica_bench::perception::run(cli.config.as_deref(), &args)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Bench {
