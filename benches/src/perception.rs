@@ -14,7 +14,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, anyhow};
 use serde::Serialize;
@@ -28,12 +28,11 @@ use bica_perception::temporal::models::Models;
 use bica_rt_config::{DaemonConfig, OverrunPolicy, RtOutcome, SchedPolicy};
 use bica_runtime::clock::now_ns;
 use bica_runtime::periodic::{LiveCounters, PeriodicLoop};
-use bica_runtime::stats::{TickStats, stats_channel};
+use bica_runtime::stats::{StatsReceiver, TickStats, stats_channel};
 use bica_shm_types::{KinectFrame, PerceptFrame, TaskRequest};
 
 use crate::limbic::{LimbicArgs, loop_config, spawn_limbic_loop};
 use crate::ticks::{Figures, check_common};
-use crate::world::{discard, fold_for};
 
 /// Options of `bica bench perception`.
 #[derive(Debug, Clone, clap::Args)]
@@ -155,7 +154,7 @@ fn spawn_perception_loop(
                 PERIOD_NS,
                 PERIOD_NS,
                 OverrunPolicy::Skip,
-                100_000_000,
+                50_000_000,
                 stats_tx,
                 events_tx,
                 Arc::new(LiveCounters::default()),
@@ -181,6 +180,26 @@ fn spawn_perception_loop(
             .map_err(|e| anyhow!("{e}"))?;
             Ok(outcome)
         })?)
+}
+
+/// Folds both loops' statistics for `d`, draining both often: a receiver left undrained runs
+/// its sender out of spare boxes, and one box would then mix ticks of two segments.
+fn fold_both(
+    limbic_rx: &StatsReceiver,
+    limbic: &mut TickStats,
+    perception_rx: &StatsReceiver,
+    perception: &mut TickStats,
+    d: Duration,
+) {
+    let until = Instant::now() + d;
+    loop {
+        limbic_rx.drain_into(limbic);
+        perception_rx.drain_into(perception);
+        if Instant::now() >= until {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 /// Runs the harness and prints its report.
@@ -236,17 +255,21 @@ pub fn run(
     for k in 0..args.segments {
         let perception_on = k % 2 == 1;
         on.store(perception_on, Ordering::Relaxed);
-        discard(&stats_rx, SETTLE);
-        discard(&perception_rx, Duration::ZERO);
-        let bucket = if perception_on {
-            &mut with
+        let mut trash = TickStats::new();
+        fold_both(
+            &stats_rx,
+            &mut trash,
+            &perception_rx,
+            &mut TickStats::new(),
+            SETTLE,
+        );
+        let (bucket, theirs) = if perception_on {
+            (&mut with, &mut perception)
         } else {
-            &mut without
+            // perception's loop still ticks, idle: not its figure
+            (&mut without, &mut trash)
         };
-        fold_for(&stats_rx, bucket, segment);
-        if perception_on {
-            fold_for(&perception_rx, &mut perception, Duration::ZERO);
-        }
+        fold_both(&stats_rx, bucket, &perception_rx, theirs, segment);
         if !args.json {
             eprintln!(
                 "bench perception: segment {}/{} ({}) done",

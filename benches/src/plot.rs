@@ -88,7 +88,26 @@ pub fn draw_perception(
     with: &Histogram<u64>,
     perception: &Histogram<u64>,
 ) -> anyhow::Result<()> {
-    let root = BitMapBackend::new(path, (1400, 560)).into_drawing_area();
+    const W: u32 = 1400;
+    const H: u32 = 560;
+    // drawn into memory and written as the world's pictures are: a new private file, never
+    // through a link (plotters' own file output takes the umask's mode)
+    let mut rgb = vec![0u8; (W * H * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (W, H)).into_drawing_area();
+        paint_perception(&root, without, with, perception)?;
+        root.present().map_err(|e| anyhow!("{e:?}"))?;
+    }
+    bica_world::render::pictures::write_rgb_png(path, &rgb, W as usize, H as usize)?;
+    Ok(())
+}
+
+fn paint_perception(
+    root: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+    without: &Histogram<u64>,
+    with: &Histogram<u64>,
+    perception: &Histogram<u64>,
+) -> anyhow::Result<()> {
     root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
     let (left, right) = root.split_horizontally(700);
     panel(
@@ -106,7 +125,6 @@ pub fn draw_perception(
         &[("perception", perception, &GREEN)],
         &[("budget (p99)", crate::perception::PERCEPTION_BUDGET_US)],
     )?;
-    root.present().map_err(|e| anyhow!("{e:?}"))?;
     Ok(())
 }
 

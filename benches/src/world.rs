@@ -337,12 +337,12 @@ fn stop_world(mut world: World) -> Option<RenderFigures> {
     reader.join().ok().flatten()
 }
 
-pub(crate) fn discard(rx: &StatsReceiver, d: Duration) {
+fn discard(rx: &StatsReceiver, d: Duration) {
     let mut trash = TickStats::new();
     fold_for(rx, &mut trash, d);
 }
 
-pub(crate) fn fold_for(rx: &StatsReceiver, into: &mut TickStats, d: Duration) {
+fn fold_for(rx: &StatsReceiver, into: &mut TickStats, d: Duration) {
     let until = Instant::now() + d;
     while Instant::now() < until {
         std::thread::sleep(Duration::from_millis(20));

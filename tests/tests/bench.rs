@@ -256,3 +256,50 @@ fn the_servo_bench_measures_sync_writes_and_state_reads_against_the_wire() {
         assert!(r["per_s"].as_f64().unwrap() <= got, "{r}");
     }
 }
+
+#[test]
+fn the_perception_harness_measures_the_limbic_tick_without_and_with_it() {
+    use std::os::unix::fs::PermissionsExt;
+    let sys = System::new("bench-perception", "");
+    let out = sys.dir.join("perception");
+    let mut cmd = sys.bica(&[
+        "bench",
+        "perception",
+        "--seconds",
+        "4",
+        "--segments",
+        "2",
+        "--frames",
+        "4",
+        "--json",
+        "--out",
+    ]);
+    cmd.arg(&out);
+    // rendering the frames comes first: a debug build on a busy machine is slow
+    let report = report_of(cmd, SOON * 8);
+    for k in ["exec_without", "exec_with"] {
+        let ticks = report[k]["count"].as_u64().unwrap();
+        assert!(ticks > 500, "{k}: only {ticks} limbic ticks: {report}");
+    }
+    // about 30 ticks a second with perception on, minus the settling time
+    let ticks = report["perception_exec"]["count"].as_u64().unwrap();
+    assert!(ticks > 20, "only {ticks} perception ticks: {report}");
+    assert!(report["perception_exec"]["p50_us"].as_f64().unwrap() > 100.0);
+    assert!(report["exec_p99_ratio"].as_f64().unwrap() > 0.0);
+    for f in [
+        "limbic-without.hgrm",
+        "limbic-with.hgrm",
+        "perception.hgrm",
+        "perception.png",
+        "report.json",
+    ] {
+        let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert_eq!(meta.permissions().mode() & 0o077, 0, "{f} is not private");
+    }
+    let bad = sys
+        .bica(&["bench", "perception", "--segments", "3"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--segments"));
+}
