@@ -32,6 +32,28 @@ fn scene() -> String {
     )
 }
 
+/// The watch's picture: the camera's size, private, with the objects' rings drawn in pure cyan
+/// (a colour the world's lit, shaded scene does not produce).
+fn assert_annotated(path: &std::path::Path) {
+    use std::os::unix::fs::PermissionsExt;
+    let meta = std::fs::metadata(path).unwrap();
+    assert_eq!(
+        meta.permissions().mode() & 0o077,
+        0,
+        "the picture is not private"
+    );
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (640, 480));
+    let cyan = buf[..info.buffer_size()]
+        .chunks_exact(3)
+        .filter(|p| p == &[0, 255, 255])
+        .count();
+    assert!(cyan > 100, "only {cyan} ring pixels: no objects drawn");
+}
+
 /// What the test follows of both frames.
 #[derive(Default)]
 struct Seen {
@@ -112,6 +134,34 @@ fn the_childs_answers_move_the_amygdala_from_pleased_to_sad() {
                 .is_some_and(|p| p.object_count >= 3 && p.gesture != NONE && p.face_present == 1)
         },
     );
+
+    // `bica perception watch` shows it: a line per percept and the annotated view
+    let view = sys.dir.join("view.png");
+    let watched = sys
+        .bica(&[
+            "perception",
+            "watch",
+            "--count",
+            "2",
+            "--interval-ms",
+            "300",
+            "--plot",
+        ])
+        .arg(&view)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&watched.stdout);
+    assert!(
+        watched.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&watched.stderr)
+    );
+    assert_eq!(text.lines().count(), 2, "{text}");
+    assert!(
+        text.contains("object(s) [") && text.contains("face "),
+        "{text}"
+    );
+    assert_annotated(&view);
 
     // right answers: recognised as asked, taken by the limbic daemon, a pleased amygdala
     wait(

@@ -27,6 +27,7 @@ mod neural_cmd;
 mod perception_cmd;
 mod perception_people_cmd;
 mod perception_pictures;
+mod perception_watch;
 mod world_cmd;
 
 #[derive(Debug, Parser)]
@@ -228,7 +229,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Perception { command } => {
-            perception_cmd::run(command)?;
+            perception_cmd::run(command, cli.config.as_deref())?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Sim { command } => {

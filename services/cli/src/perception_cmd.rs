@@ -1,7 +1,7 @@
 //! `bica perception`: the perception stages offline: labelled samples from the simulated world,
 //! the temporal lobe's networks trained on them, and its classifiers compared.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use anyhow::Context;
@@ -124,6 +124,26 @@ pub enum PerceptionCommand {
         #[arg(long, value_name = "DIR")]
         report: Option<PathBuf>,
     },
+    /// Print what the running perception daemon sees, a line per interval: the objects with
+    /// their classes, the person's gesture and face, the object pointed at, the latest answer
+    /// and eq 3.4's performance. With --plot, also the annotated view as a PNG, rewritten each
+    /// interval.
+    Watch {
+        /// Also draw the annotated view into this PNG (private to you; a link is refused):
+        /// the colour image, each object's classes at its place, the skeleton, the pointing
+        /// ray, the gesture, the face and the latest answer.
+        #[arg(long, value_name = "FILE")]
+        plot: Option<PathBuf>,
+        /// Stop after this many lines (0: until Ctrl-C).
+        #[arg(long, default_value_t = 0)]
+        count: u64,
+        /// Milliseconds between lines.
+        #[arg(long, default_value_t = 1000)]
+        interval_ms: u64,
+        /// Give up when no percept has come for this many seconds.
+        #[arg(long, default_value_t = 10.0)]
+        timeout_s: f64,
+    },
 }
 
 /// A model's name on the command line.
@@ -156,8 +176,20 @@ impl From<ModelArg> for Model {
     }
 }
 
-pub fn run(command: PerceptionCommand) -> anyhow::Result<()> {
+pub fn run(command: PerceptionCommand, config: Option<&Path>) -> anyhow::Result<()> {
     match command {
+        PerceptionCommand::Watch {
+            plot,
+            count,
+            interval_ms,
+            timeout_s,
+        } => crate::perception_watch::watch(
+            &bica_runtime::daemon::load_config(config)?,
+            count,
+            interval_ms,
+            plot.as_deref(),
+            timeout_s,
+        ),
         PerceptionCommand::Dataset {
             out,
             scenes,
