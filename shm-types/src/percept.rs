@@ -59,7 +59,9 @@ pub struct PerceptFrame {
     /// The latest answer's response time: from its request to the gesture's onset, seconds
     /// (eq 4.1's input); the time-out for a request left unanswered.
     pub response_time_s: f32,
-    /// Partner's hand-pointing angle and head direction (radians): [pointing, head yaw, head pitch].
+    /// Partner's hand-pointing angle below the horizontal and head direction (radians):
+    /// [pointing, head yaw, head pitch]. The head's two are 0 for now: the skeleton gives no
+    /// head orientation, and nothing measures it yet.
     pub pointing: [f32; 3],
     /// Recognised spoken word, or [`NONE`] (thesis 3.3.2.3).
     pub spoken_label: u32,

@@ -145,8 +145,10 @@ pub fn annotate(frame: &KinectFrame, p: &PerceptFrame) -> anyhow::Result<Vec<u8>
             ))
             .map_err(err)?;
         }
+        // the text goes along the bottom, where the table's legs are, not over the face
+        let top = h as i32 - 44;
         root.draw(&Rectangle::new(
-            [(0, 0), (w as i32, 44)],
+            [(0, top), (w as i32, h as i32)],
             BLACK.mix(0.6).filled(),
         ))
         .map_err(err)?;
@@ -164,9 +166,9 @@ pub fn annotate(frame: &KinectFrame, p: &PerceptFrame) -> anyhow::Result<Vec<u8>
                 }
             )
         };
-        root.draw(&Text::new(person, (6, 4), white.clone()))
+        root.draw(&Text::new(person, (6, top + 4), white.clone()))
             .map_err(err)?;
-        root.draw(&Text::new(answer_text(p), (6, 24), white))
+        root.draw(&Text::new(answer_text(p), (6, top + 24), white))
             .map_err(err)?;
         root.present().map_err(err)?;
     }
