@@ -5,6 +5,7 @@
 //! - [`kinect`]: the Kinect v1 on the robot's head (RGB-D, skeletons, audio, tilt).
 //! - [`dynamixel`]: the AX-12A servos' bus.
 //! - [`bioloid`]: the humanoid's 18 joints and their limits, from its robot description.
+//! - [`pointing`]: the arm's kinematics and the regression it points at a target with.
 
 #![forbid(unsafe_code)]
 
@@ -12,3 +13,4 @@ pub mod bioloid;
 pub mod camera;
 pub mod dynamixel;
 pub mod kinect;
+pub mod pointing;

@@ -10,6 +10,8 @@
 //! - [`temporal`] (3.3.2.3): the colour and shape classifiers.
 //! - [`parietal`] (3.3.2.2): where the human points: the pointing arm's ray, the place it meets
 //!   the table, the object standing there.
+//! - [`robot_pointing`] (3.3.2.2): the regression from an object's location to the robot's
+//!   pointing posture, trained on the robot's own kinematics (the motor daemon points with it).
 //! - [`attention`] (3.3.3): the pointing error (eq 3.3) and the windowed performance (eq 3.4).
 //! - [`gestures`] (4.2.1, 4.3.2): the person's gesture, their face's presence, their answers to
 //!   the games' requests.
@@ -27,6 +29,7 @@ pub mod gestures;
 pub mod parietal;
 pub mod pipeline;
 pub mod play;
+pub mod robot_pointing;
 pub mod temporal;
 pub mod thalamus;
 pub mod visual_cortex;
