@@ -17,6 +17,8 @@ pub const LIMBIC_STATE: &str = "bica/limbic/state";
 pub const ACTION_SELECTION: &str = "bica/limbic/action";
 /// Goal positions and speeds for the 18 servos.
 pub const SERVO_COMMANDS: &str = "bica/motor/servo-commands";
+/// Requests to the motor daemon to point at a place.
+pub const POINT_REQUEST: &str = "bica/motor/point";
 /// Positions, speeds, loads and errors read back from the 18 servos.
 pub const SERVO_STATES: &str = "bica/motor/servo-states";
 /// Requests to a person from the scenario manager (or the teacher): what to do next.
@@ -42,6 +44,7 @@ pub const STREAMS: &[(&str, &str)] = &[
     ("action_selection", ACTION_SELECTION),
     ("servo_commands", SERVO_COMMANDS),
     ("servo_states", SERVO_STATES),
+    ("point_request", POINT_REQUEST),
     ("task_request", TASK_REQUEST),
     ("world_truth", WORLD_TRUTH),
     ("world_status", WORLD_STATUS),

@@ -8,6 +8,14 @@
 //! reading, never from an assumed middle: one chosen before its servos are read (a restart
 //! replays the last choice) waits for them, up to [`START_WAIT_NS`], and then plays on the
 //! servos read, the others held where they turn out to be.
+//!
+//! The pointing gesture (thesis 3.3.2.2): a [`PointRequest`](bica_shm_types::PointRequest)'s
+//! target goes through the pointing regression ([`bica_hw::pointing`]) to the posture of the
+//! arm on the target's side; the arm's three servos move there from their readings on a
+//! minimum-jerk profile, hold it, and return to where they started. It obeys the same rules as
+//! the gestures: it starts only from servos read, its goals keep to the joint limits, the
+//! watchdog and the alarms stop it, and a newer choice or request replaces it. A target the
+//! regression did not learn is refused (counted, nothing moves).
 
 use std::path::Path;
 use std::sync::Arc;
@@ -15,10 +23,11 @@ use std::sync::Arc;
 use bica_hw::bioloid::Bioloid;
 use bica_hw::dynamixel::ax12;
 use bica_hw::dynamixel::protocol::ErrorBits;
+use bica_hw::pointing::{PointingModels, Posture};
 use bica_shm_types::servo::SERVO_COUNT;
 
 use crate::gestures::{self, Gesture};
-use crate::motion::{PlayError, Player};
+use crate::motion::{PlayError, Player, min_jerk};
 use crate::mtn::{MotionFile, MtnError, SLOTS};
 use crate::safety::{Guard, Watchdog, WatchdogError, respond};
 use crate::servo_bus::{Command, Seen};
@@ -30,6 +39,18 @@ pub const HOLD_SPEED: u16 = 100;
 /// How long a chosen gesture waits for the servos it moves to be read before it plays on
 /// those that have been.
 pub const START_WAIT_NS: u64 = 1_000_000_000;
+
+/// How long the arm holds a pointing posture when the request leaves it to the daemon.
+pub const POINT_HOLD_MS: u32 = 2000;
+/// The pointing arm's fastest joint speed (rad/s, about 14 rpm): a move lasts as long as its
+/// largest step takes at this speed ...
+pub const POINT_SPEED_RAD_S: f64 = 1.5;
+/// ... and at least this long (s).
+pub const POINT_MOVE_MIN_S: f64 = 0.6;
+/// [`Outputs::playing`] while the robot points.
+pub const POINTING: u8 = Gesture::ALL.len() as u8 + 1;
+/// Radians per raw step.
+const RAD_PER_STEP: f64 = 300.0 * std::f64::consts::PI / 180.0 / 1023.0;
 
 /// Why the control cannot be set up.
 #[derive(Debug, thiserror::Error)]
@@ -120,6 +141,9 @@ pub struct Inputs {
     pub heartbeat: bool,
     /// The newest action selection: its tick and gesture number.
     pub action: Option<(u64, u32)>,
+    /// The newest pointing request: its number, its target (torso frame, m) and how long to
+    /// hold (ms, 0 for [`POINT_HOLD_MS`]).
+    pub point: Option<(u64, [f32; 3], u32)>,
 }
 
 /// What one tick gives out.
@@ -129,8 +153,28 @@ pub struct Outputs {
     pub command: Option<Command>,
     /// What the watchdog allows.
     pub guard: Guard,
-    /// The gesture playing (its number + 1), 0 for none.
+    /// The gesture playing (its number + 1), [`POINTING`] while pointing, 0 for none.
     pub playing: u8,
+}
+
+/// A pointing gesture: out to the posture, hold, back.
+#[derive(Debug, Clone, Copy)]
+struct Point {
+    posture: Posture,
+    /// Where its servos started.
+    from: [u16; 3],
+    /// Time into it (s).
+    t_s: f64,
+    move_s: f64,
+    hold_s: f64,
+}
+
+/// A pointing posture waiting for its servos to be read.
+#[derive(Debug, Clone, Copy)]
+struct PendingPoint {
+    posture: Posture,
+    hold_s: f64,
+    since_ns: u64,
 }
 
 /// A gesture chosen before its servos were all read.
@@ -163,6 +207,11 @@ pub struct Control {
     seen: Seen,
     clamped: u64,
     last_action: Option<u64>,
+    pointing: PointingModels,
+    point: Option<Point>,
+    pending_point: Option<PendingPoint>,
+    last_point: Option<u64>,
+    points_refused: u64,
 }
 
 impl Control {
@@ -201,7 +250,25 @@ impl Control {
             seen: Seen::default(),
             clamped: 0,
             last_action: None,
+            pointing: PointingModels::embedded(),
+            point: None,
+            pending_point: None,
+            last_point: None,
+            points_refused: 0,
         })
+    }
+
+    /// Points with `models` (checked against the robot's arm when they were loaded) instead of
+    /// the embedded ones.
+    pub fn with_pointing(mut self, models: PointingModels) -> Self {
+        self.pointing = models;
+        self
+    }
+
+    /// Pointing requests refused so far (a target outside the region learnt, or its arm's
+    /// servos never read).
+    pub fn points_refused(&self) -> u64 {
+        self.points_refused
     }
 
     /// What the bus last saw.
@@ -227,6 +294,8 @@ impl Control {
         self.player = None;
         self.playing = None;
         self.pending = None;
+        self.point = None;
+        self.pending_point = None;
         self.in_gesture = [false; SERVO_COUNT];
         self.known = [false; SERVO_COUNT];
         self.torque_limit = [1023; SERVO_COUNT];
@@ -270,6 +339,67 @@ impl Control {
         self.gesture_from = self.seen.position;
     }
 
+    /// Starts the pending pointing once its arm's servos are read, from their readings; drops
+    /// it if they are not read in [`START_WAIT_NS`].
+    fn start_pending_point(&mut self, now_ns: u64) {
+        let Some(p) = self.pending_point else {
+            return;
+        };
+        let idx = p.posture.ids.map(|id| usize::from(id) - 1);
+        if !idx.iter().all(|&i| self.known[i]) {
+            if now_ns.saturating_sub(p.since_ns) >= START_WAIT_NS {
+                self.pending_point = None;
+                self.points_refused += 1;
+            }
+            return;
+        }
+        self.pending_point = None;
+        let from = idx.map(|i| self.seen.position[i]);
+        let step = from
+            .iter()
+            .zip(&p.posture.goals)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap_or(0);
+        let move_s = (f64::from(step) * RAD_PER_STEP / POINT_SPEED_RAD_S).max(POINT_MOVE_MIN_S);
+        for (k, &i) in idx.iter().enumerate() {
+            self.gesture_from[i] = from[k];
+        }
+        self.point = Some(Point {
+            posture: p.posture,
+            from,
+            t_s: 0.0,
+            move_s,
+            hold_s: p.hold_s,
+        });
+    }
+
+    /// The pointing's goals for this tick; it ends back where it started.
+    fn advance_point(&mut self) {
+        let Some(mut p) = self.point else {
+            return;
+        };
+        p.t_s += self.dt_s;
+        let (m, h) = (p.move_s, p.hold_s);
+        // the share of the way from `from` to the posture
+        let (share, done) = if p.t_s < m {
+            (min_jerk(p.t_s / m), false)
+        } else if p.t_s < m + h {
+            (1.0, false)
+        } else if p.t_s < 2.0 * m + h {
+            (1.0 - min_jerk((p.t_s - m - h) / m), false)
+        } else {
+            (0.0, true)
+        };
+        for k in 0..3 {
+            let i = usize::from(p.posture.ids[k]) - 1;
+            let (a, b) = (f64::from(p.from[k]), f64::from(p.posture.goals[k]));
+            let g = (a + (b - a) * share).round().clamp(0.0, 1023.0) as u16;
+            self.goal[i] = self.clamp(i, g);
+        }
+        self.point = (!done).then_some(p);
+    }
+
     /// A gesture's goal for servo `i` within its joint's limits, widened to where the servo
     /// started: one found beyond a limit is brought in along the motion, not snapped to it.
     fn clamp(&mut self, i: usize, goal: u16) -> u16 {
@@ -301,10 +431,36 @@ impl Control {
             self.watchdog.fresh(now);
             if let Some(g) = Gesture::from_limbic(gesture) {
                 self.player = None;
+                self.point = None;
+                self.pending_point = None;
                 self.pending = Some(Pending {
                     gesture: g,
                     since_ns: now,
                 });
+            }
+        }
+        if let Some((number, target, hold_ms)) = inputs.point
+            && number != 0
+            && self.last_point != Some(number)
+        {
+            self.last_point = Some(number);
+            self.watchdog.fresh(now);
+            match self
+                .pointing
+                .posture(glam::Vec3::from_array(target), &self.robot)
+            {
+                Ok(posture) => {
+                    self.player = None;
+                    self.pending = None;
+                    self.point = None;
+                    let hold = if hold_ms == 0 { POINT_HOLD_MS } else { hold_ms };
+                    self.pending_point = Some(PendingPoint {
+                        posture,
+                        hold_s: f64::from(hold) * 1e-3,
+                        since_ns: now,
+                    });
+                }
+                Err(_) => self.points_refused += 1,
             }
         }
         // alarms
@@ -320,8 +476,11 @@ impl Control {
         if stop || guard != Guard::Active {
             self.player = None;
             self.pending = None;
+            self.point = None;
+            self.pending_point = None;
         }
         self.start_pending(now);
+        self.start_pending_point(now);
         if guard == Guard::Limp {
             // limp servos sag: when the torque comes back they hold where they are then
             for i in (0..SERVO_COUNT).filter(|&i| self.known[i]) {
@@ -342,6 +501,7 @@ impl Control {
                 self.player = None;
             }
         }
+        self.advance_point();
         let mut speed = [HOLD_SPEED; SERVO_COUNT];
         for (i, sp) in speed.iter_mut().enumerate() {
             // the step to this goal over one period, as a moving speed (0.111 rpm units); at
@@ -360,10 +520,13 @@ impl Control {
             torque_on: guard != Guard::Limp,
             known: self.known,
         });
-        let playing = self
-            .playing
-            .filter(|_| self.player.is_some())
-            .map_or(0, |g| g as u8 + 1);
+        let playing = if self.point.is_some() {
+            POINTING
+        } else {
+            self.playing
+                .filter(|_| self.player.is_some())
+                .map_or(0, |g| g as u8 + 1)
+        };
         Outputs {
             command,
             guard,
@@ -526,6 +689,7 @@ mod tests {
             seen: Some(seen(&SITTING, &some)),
             action: Some((1, Gesture::Salute as u32)),
             heartbeat: true,
+            point: None,
         });
         let mut playing_at = None;
         for k in 1..200u64 {
@@ -565,6 +729,7 @@ mod tests {
                 seen: Some(seen(&pose, &all)),
                 heartbeat: true,
                 action: Some((1, Gesture::Clapping as u32)),
+                point: None,
             });
             goals.push(out.command.unwrap().goal[13]);
         }
@@ -632,5 +797,120 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(e.contains("hold"), "{e}");
+    }
+
+    /// Ticks every 10 ms from `t0_ms` with all 18 servos read and reaching each goal at once,
+    /// starting at `pose`, the first tick carrying `point`; the goals and `playing` of each.
+    fn point_and_follow(
+        c: &mut Control,
+        pose: [u16; 18],
+        point: (u64, [f32; 3], u32),
+        ticks: u64,
+    ) -> Vec<([u16; 18], u8)> {
+        let all: Vec<usize> = (1..=18).collect();
+        let mut at = pose;
+        let mut out = Vec::new();
+        for k in 0..ticks {
+            let o = c.tick(Inputs {
+                now_ns: (10 + 10 * k) * MS,
+                seen: Some(seen(&at, &all)),
+                heartbeat: true,
+                point: (k == 1).then_some(point),
+                ..Inputs::default()
+            });
+            at = o.command.unwrap().goal;
+            out.push((at, o.playing));
+        }
+        out
+    }
+
+    #[test]
+    fn the_arm_on_the_targets_side_points_within_half_a_block_of_it_and_comes_back() {
+        use bica_hw::pointing::Arm;
+        let arm = Arm::embedded();
+        // a block of the default scene: 1.0 m ahead, 0.12 m to the right, 0.17 m below the
+        // torso's origin; then its mirror image on the left
+        for (target, right) in [([1.0, -0.12, -0.17], true), ([1.0, 0.12, -0.17], false)] {
+            let mut c = control();
+            let run = point_and_follow(&mut c, STANDING, (1, target, 500), 400);
+            let (moving, held): (Vec<usize>, Vec<usize>) = if right {
+                (vec![0, 2, 4], vec![1, 3, 5])
+            } else {
+                (vec![1, 3, 5], vec![0, 2, 4])
+            };
+            // the posture: the last tick before it starts back (the most playing ticks hold it)
+            let pointing: Vec<&([u16; 18], u8)> = run.iter().filter(|r| r.1 == POINTING).collect();
+            assert!(pointing.len() > 50, "{} ticks pointing", pointing.len());
+            let mid = pointing[pointing.len() / 2].0;
+            let miss = arm
+                .ray_of_raw(&mid, right)
+                .miss(glam::Vec3::from_array(target));
+            assert!(miss < 0.025, "{target:?}: the ray passes {miss} m from it");
+            // it moved that arm, not the other, nor a leg
+            assert!(
+                moving.iter().any(|&i| mid[i].abs_diff(STANDING[i]) > 50),
+                "{mid:?}"
+            );
+            for i in held.iter().copied().chain(6..18) {
+                assert!(
+                    run.iter().all(|r| r.0[i] == STANDING[i]),
+                    "servo {} moved",
+                    i + 1
+                );
+            }
+            // smoothly: at 1.5 rad/s and a minimum-jerk peak of 1.875 times the mean, under
+            // 7 steps of 0.29 degrees per 10 ms
+            for w in run.windows(2) {
+                for &i in &moving {
+                    assert!(w[0].0[i].abs_diff(w[1].0[i]) <= 7, "servo {} jumps", i + 1);
+                }
+            }
+            // and back where it stood, the gesture over
+            let (last, playing) = run[run.len() - 1];
+            assert_eq!((last, playing), (STANDING, 0));
+            assert_eq!(c.points_refused(), 0);
+        }
+    }
+
+    #[test]
+    fn a_target_out_of_reach_or_an_arm_never_read_moves_nothing() {
+        // behind the robot: refused at once
+        let mut c = control();
+        let run = point_and_follow(&mut c, STANDING, (1, [-0.5, -0.1, -0.1], 0), 50);
+        assert!(run.iter().all(|r| r.0 == STANDING && r.1 == 0));
+        assert_eq!(c.points_refused(), 1);
+        // the right arm's servos 1, 3, 5 never answer: never commanded, and the request is
+        // dropped after the wait
+        let mut c = control();
+        let some: Vec<usize> = (1..=18).filter(|i| ![1, 3, 5].contains(i)).collect();
+        for k in 0..150u64 {
+            let out = c.tick(Inputs {
+                now_ns: (10 + 10 * k) * MS,
+                seen: Some(seen(&STANDING, &some)),
+                heartbeat: true,
+                point: Some((7, [1.0, -0.12, -0.17], 0)),
+                ..Inputs::default()
+            });
+            let cmd = out.command.unwrap();
+            assert!(!cmd.known[0] && !cmd.known[2] && !cmd.known[4]);
+            assert_eq!(out.playing, 0);
+        }
+        assert_eq!(c.points_refused(), 1, "once per request number");
+    }
+
+    #[test]
+    fn a_gesture_chosen_while_pointing_replaces_it() {
+        let mut c = control();
+        let mut run = point_and_follow(&mut c, STANDING, (1, [1.0, -0.12, -0.17], 2000), 60);
+        assert_eq!(run.pop().unwrap().1, POINTING);
+        let all: Vec<usize> = (1..=18).collect();
+        let out = c.tick(Inputs {
+            now_ns: 700 * MS,
+            seen: Some(seen(&STANDING, &all)),
+            heartbeat: true,
+            action: Some((9, Gesture::Clapping as u32)),
+            point: Some((1, [1.0, -0.12, -0.17], 2000)),
+        });
+        assert_eq!(out.playing, Gesture::Clapping as u8 + 1);
     }
 }

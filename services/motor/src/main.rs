@@ -13,9 +13,15 @@
 //! off); the answers to alarms (overheating lowers that servo's torque, overload or voltage
 //! stops the motion); torque off at shutdown.
 //!
+//! Pointing: a `PointRequest` (stream `point_request`, `bica/motor/point`) asks the robot to
+//! point at a place in its torso frame; the arm on that side moves to the posture the pointing
+//! regression gives (`--pointing FILE`, a models file from `bica perception train-pointing`,
+//! checked against the robot description's arm; the embedded default otherwise), holds, and
+//! comes back ([`bica_motor::control`]).
+//!
 //! Options after `--` (`daemons.motor.args`): `--port PATH` (a USB2Dynamixel, `/dev/ttyUSB0`;
 //! default `virtual`: 18 virtual servos inside this process; `world`: the simulated world's
-//! servo bus, see below), `--baud N`, `--urdf FILE`,
+//! servo bus, see below), `--baud N`, `--urdf FILE`, `--pointing FILE`,
 //! `--motions FILE.mtn` (pages named like the gestures replace the built-in ones),
 //! `--hold-after-ms N`, `--limp-after-ms N`, `--cool-torque N`, `--pose standing|sitting|P,...`
 //! (where the virtual servos stand at start), `--world-wait-ms N` (10000).
@@ -41,17 +47,19 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
+use anyhow::Context as _;
 use bica_hw::bioloid::Bioloid;
 use bica_hw::dynamixel::bus::BusConfig;
 use bica_hw::dynamixel::virtual_bus::{VirtualBus, VirtualBusConfig};
 use bica_hw::dynamixel::virtual_servo::parse_pose;
+use bica_hw::pointing::{Arm, EMBEDDED, PointingModels};
 use bica_motor::control::{self, Control, Inputs, Settings};
 use bica_motor::safety::Guard;
 use bica_motor::servo_bus::{self, BusHealth, Command, PortName, Seen, ServoBus};
 use bica_runtime::clock::now_ns;
 use bica_runtime::{DaemonSpec, FramePublisher, FrameSubscriber, Task, Tick};
 use bica_shm_types::servo::SERVO_COUNT;
-use bica_shm_types::{ActionSelection, LimbicState, ServoStates, WorldStatus};
+use bica_shm_types::{ActionSelection, LimbicState, PointRequest, ServoStates, WorldStatus};
 use clap::Parser;
 use crossbeam_queue::ArrayQueue;
 
@@ -74,6 +82,9 @@ struct Options {
     /// Robot description (URDF) with the joint limits (default: the embedded Bioloid Type A).
     #[arg(long, value_name = "FILE")]
     urdf: Option<PathBuf>,
+    /// The pointing regression's models file (default: the embedded one).
+    #[arg(long, value_name = "FILE")]
+    pointing: Option<PathBuf>,
     /// A RoboPlus motion file: its pages named like gestures replace the built-in ones.
     #[arg(long, value_name = "FILE")]
     motions: Option<PathBuf>,
@@ -102,6 +113,7 @@ struct BusThread {
 struct Motor {
     control: Control,
     actions: FrameSubscriber<ActionSelection>,
+    points: FrameSubscriber<PointRequest>,
     heartbeat: FrameSubscriber<LimbicState>,
     states: FramePublisher<ServoStates>,
     /// To the bus, with the epoch of the readings each was built on.
@@ -180,6 +192,10 @@ impl Task for Motor {
                 .actions
                 .latest()?
                 .map(|a| (a.payload().tick, a.payload().gesture)),
+            point: self.points.latest()?.map(|p| {
+                let p = p.payload();
+                (p.request, p.target_m, p.hold_ms)
+            }),
         };
         let out = self.control.tick(inputs);
         if let Some(c) = out.command {
@@ -241,6 +257,22 @@ fn main() -> ExitCode {
                 Some(p) => Bioloid::from_file(p)?,
                 None => Bioloid::embedded(),
             };
+            let arm = match &options.urdf {
+                Some(p) => {
+                    let text = std::fs::read_to_string(p)
+                        .with_context(|| format!("reading {}", p.display()))?;
+                    Arm::from_urdf(&p.display().to_string(), &text)?
+                }
+                None => Arm::embedded(),
+            };
+            let pointing = match &options.pointing {
+                Some(p) => {
+                    let text = std::fs::read_to_string(p)
+                        .with_context(|| format!("reading {}", p.display()))?;
+                    PointingModels::from_toml(&p.display().to_string(), &text, &arm)?
+                }
+                None => PointingModels::from_toml("embedded pointing.toml", EMBEDDED, &arm)?,
+            };
             let (library, replaced) = control::library(options.motions.as_deref())?;
             if let Some(path) = &options.motions {
                 tracing::info!(path = %path.display(), replaced, "motion pages loaded");
@@ -262,7 +294,8 @@ fn main() -> ExitCode {
                     cool_torque: options.cool_torque,
                 },
                 now_ns(),
-            )?;
+            )?
+            .with_pointing(pointing);
             let ids: Vec<u8> = (1..=SERVO_COUNT as u8).collect();
             let world_mode = options.port == "world";
             let (port, virtual_bus) = if world_mode {
@@ -330,6 +363,9 @@ fn main() -> ExitCode {
                 actions: setup
                     .ipc
                     .subscriber(setup.config.stream("action_selection")?)?,
+                points: setup
+                    .ipc
+                    .subscriber(setup.config.stream("point_request")?)?,
                 heartbeat: setup.ipc.subscriber(setup.config.stream("limbic_state")?)?,
                 states: setup.ipc.publisher(setup.config.stream("servo_states")?)?,
                 commands,

@@ -77,7 +77,8 @@ fn the_control_loops_tick_does_not_allocate() {
     let mut commands = 0;
     let n = allocations(|| {
         for k in 0..600u64 {
-            // the servos answer one by one, a gesture is chosen every 2 s
+            // the servos answer one by one, a gesture is chosen every 2 s, and a pointing
+            // request made every 1.5 s (left, right, out of reach by turns)
             if k < 18 {
                 seen.responded[k as usize] = 1;
                 seen.position[k as usize] = 300 + 10 * k as u16;
@@ -87,6 +88,12 @@ fn the_control_loops_tick_does_not_allocate() {
                 seen: Some(seen),
                 heartbeat: true,
                 action: Some((k / 200, (k / 200) as u32 % 7)),
+                point: Some((
+                    k / 150 + 1,
+                    [[1.0, 0.1, -0.17], [1.0, -0.1, -0.17], [-1.0, 0.0, 0.0]]
+                        [(k / 150) as usize % 3],
+                    300,
+                )),
             });
             commands += usize::from(out.command.is_some());
         }
