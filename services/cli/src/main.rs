@@ -27,6 +27,7 @@ mod neural_cmd;
 mod perception_cmd;
 mod perception_people_cmd;
 mod perception_pictures;
+mod perception_pointing_cmd;
 mod world_cmd;
 
 #[derive(Debug, Parser)]

@@ -79,6 +79,31 @@ pub enum PerceptionCommand {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Train the robot's pointing regression (thesis 3.3.2.2: an MLP with one hidden layer of
+    /// 10, SGD with momentum) on postures of its own arm (the robot description's kinematics),
+    /// from a target's location in the torso frame to the shoulder's pitch and roll, and write
+    /// the models file the motor daemon points with. The embedded default was trained with
+    /// these defaults.
+    TrainPointing {
+        /// The file to write (private to you; replaced if it exists).
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+        /// The robot description (URDF) whose arm to train for; the embedded one by default.
+        #[arg(long, value_name = "FILE")]
+        urdf: Option<PathBuf>,
+        /// Postures to train on.
+        #[arg(long, default_value_t = 2000)]
+        samples: usize,
+        /// Other postures to report the share pointed at on.
+        #[arg(long, default_value_t = 1000)]
+        test: usize,
+        /// Passes over the postures.
+        #[arg(long, default_value_t = 400)]
+        epochs: usize,
+        /// The seed of the postures, the starting weights and their order.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Compare the temporal lobe's classifiers (thesis Table 3.1): the MLP, an SVM, kNN, naive
     /// Bayes and a decision tree on the MLP's features, and a small CNN on the objects' image
     /// patches, each trained on one set and scored on another for colour and shape. Prints
@@ -88,7 +113,9 @@ pub enum PerceptionCommand {
     ///
     /// Either --train and --test (a test set made with other seeds, e.g. `bica perception
     /// dataset --first-seed 5000`: scenes never used in training), or --data with a share of
-    /// its scenes held out.
+    /// its scenes held out. With --pointing, the pointing sections too (Table 3.2's
+    /// regressions, the person's pointed object on plays of unseen seeds); --pointing alone
+    /// runs only those.
     Evaluate {
         /// The training set (CSV from `bica perception dataset`).
         #[arg(long, value_name = "FILE", requires = "test", conflicts_with = "data")]
@@ -97,7 +124,7 @@ pub enum PerceptionCommand {
         #[arg(long, value_name = "FILE", requires = "train", conflicts_with = "data")]
         test: Option<PathBuf>,
         /// One dataset, split by scene into training and test sets.
-        #[arg(long, value_name = "FILE", required_unless_present = "train")]
+        #[arg(long, value_name = "FILE", required_unless_present_any = ["train", "pointing"])]
         data: Option<PathBuf>,
         /// With --data: the share of its scenes held out for the test (0.05 to 0.9).
         #[arg(long, default_value_t = 0.3)]
@@ -123,6 +150,18 @@ pub enum PerceptionCommand {
         /// evaluation.md, roc.png and confusion.png; files there of those names are replaced.
         #[arg(long, value_name = "DIR")]
         report: Option<PathBuf>,
+        /// Add the pointing sections.
+        #[arg(long)]
+        pointing: bool,
+        /// Pointing: plays of the person's pointing (each seed with both profiles).
+        #[arg(long, default_value_t = 6)]
+        pointing_plays: u32,
+        /// Pointing: the first play's seed (the training sets use 1000-1299).
+        #[arg(long, default_value_t = 7000)]
+        pointing_first_seed: u64,
+        /// Pointing: seconds of each play (5 to 600).
+        #[arg(long, default_value_t = 40.0)]
+        pointing_seconds: f64,
     },
 }
 
@@ -181,6 +220,21 @@ pub fn run(command: PerceptionCommand) -> anyhow::Result<()> {
         } => crate::perception_people_cmd::train_people(
             &out, plays, first_seed, seconds, epochs, seed,
         ),
+        PerceptionCommand::TrainPointing {
+            out,
+            urdf,
+            samples,
+            test,
+            epochs,
+            seed,
+        } => crate::perception_pointing_cmd::train_pointing(
+            &out,
+            urdf.as_deref(),
+            samples,
+            test,
+            epochs,
+            seed,
+        ),
         PerceptionCommand::Evaluate {
             train,
             test,
@@ -191,15 +245,45 @@ pub fn run(command: PerceptionCommand) -> anyhow::Result<()> {
             cnn_epochs,
             models,
             report,
+            pointing,
+            pointing_plays,
+            pointing_first_seed,
+            pointing_seconds,
         } => {
             let sets = match (train, test, data) {
-                (Some(train), Some(test), None) => Sets::Two { train, test },
-                (None, None, Some(data)) => Sets::Split {
+                (Some(train), Some(test), None) => Some(Sets::Two { train, test }),
+                (None, None, Some(data)) => Some(Sets::Split {
                     data,
                     held_out,
                     seed,
-                },
+                }),
+                (None, None, None) if pointing => None,
                 _ => anyhow::bail!("give either --train and --test, or --data"),
+            };
+            let extra = if pointing {
+                anyhow::ensure!(
+                    (5.0..=600.0).contains(&pointing_seconds),
+                    "--pointing-seconds must be 5 to 600"
+                );
+                if let Some(dir) = report.as_deref() {
+                    prepare_report_dir(dir)?;
+                }
+                crate::perception_pointing_cmd::sections(&evaluate::pointing::PointingSettings {
+                    seed,
+                    plays: pointing_plays,
+                    first_seed: pointing_first_seed,
+                    seconds: pointing_seconds,
+                    ..Default::default()
+                })?
+            } else {
+                Vec::new()
+            };
+            let Some(sets) = sets else {
+                return write_report(
+                    report.as_deref(),
+                    format!("pointing only; seed {seed}"),
+                    extra,
+                );
             };
             let mut ms: Vec<Model> = Vec::new();
             for m in models {
@@ -208,7 +292,15 @@ pub fn run(command: PerceptionCommand) -> anyhow::Result<()> {
                     ms.push(m);
                 }
             }
-            compare(&sets, seed, epochs, cnn_epochs, ms, report.as_deref())
+            compare(
+                &sets,
+                seed,
+                epochs,
+                cnn_epochs,
+                ms,
+                report.as_deref(),
+                extra,
+            )
         }
     }
 }
@@ -232,6 +324,7 @@ fn compare(
     cnn_epochs: usize,
     models: Vec<Model>,
     report_dir: Option<&std::path::Path>,
+    extra: Vec<report::Section>,
 ) -> anyhow::Result<()> {
     anyhow::ensure!(
         (1..=100_000).contains(&epochs),
@@ -335,11 +428,34 @@ fn compare(
             ),
         );
         r.push(report::classification_section(&e, &pictures));
+        for section in extra {
+            r.push(section);
+        }
         let md = dir.join("evaluation.md");
         bica_os::fs::write_private_atomically(&md, r.to_markdown().as_bytes())
             .with_context(|| format!("writing {}", md.display()))?;
         eprintln!("perception evaluate: report written to {}", md.display());
     }
+    Ok(())
+}
+
+/// A report of `sections` alone, into `dir`'s evaluation.md.
+fn write_report(
+    dir: Option<&std::path::Path>,
+    preamble: String,
+    sections: Vec<report::Section>,
+) -> anyhow::Result<()> {
+    let Some(dir) = dir else {
+        return Ok(());
+    };
+    let mut r = report::Report::new("bica perception evaluate", preamble);
+    for section in sections {
+        r.push(section);
+    }
+    let md = dir.join("evaluation.md");
+    bica_os::fs::write_private_atomically(&md, r.to_markdown().as_bytes())
+        .with_context(|| format!("writing {}", md.display()))?;
+    eprintln!("perception evaluate: report written to {}", md.display());
     Ok(())
 }
 
