@@ -248,4 +248,49 @@ mod tests {
         let share = right_share(&misses(&arm, &test, &predicted));
         assert!(share > 0.9, "{share}");
     }
+
+    #[test]
+    fn the_arms_rays_agree_with_the_worlds_body_on_both_sides() {
+        // the world's description reads every joint of the URDF, the left arm's own included:
+        // the mirror image the left arm is pointed by must be that arm
+        use bica_world::body::description::RobotDescription;
+        let d = RobotDescription::embedded().unwrap();
+        let arm = Arm::embedded();
+        let mut poses = vec![glam::Affine3A::IDENTITY; d.links.len()];
+        let mut raw = [512.0f64; 18];
+        let mut raw16 = [512u16; 18];
+        for (k, (r, l)) in [(1usize, 2usize), (3, 4), (5, 6)].iter().enumerate() {
+            let p = [300u16, 280, 500][k];
+            (raw[r - 1], raw[l - 1]) = (f64::from(p), f64::from(1023 - p));
+            (raw16[r - 1], raw16[l - 1]) = (p, 1023 - p);
+        }
+        d.link_poses(&raw, &mut poses);
+        for (right, upper, fore, hand) in [
+            (
+                true,
+                "r_upper_arm",
+                "r_forearm",
+                glam::Vec3::new(-0.0077, -0.0701, 0.0),
+            ),
+            (
+                false,
+                "l_upper_arm",
+                "l_forearm",
+                glam::Vec3::new(-0.0077, 0.0701, 0.0),
+            ),
+        ] {
+            let shoulder: glam::Vec3 = poses[d.link(upper).unwrap()].translation.into();
+            let h = poses[d.link(fore).unwrap()].transform_point3(hand);
+            let ray = arm.ray_of_raw(&raw16, right);
+            assert!(
+                (ray.origin - shoulder).length() < 1e-5,
+                "{right}: {ray:?} {shoulder}"
+            );
+            let dir = (h - shoulder).normalize();
+            assert!(
+                (ray.direction - dir).length() < 1e-4,
+                "{right}: {ray:?} {dir}"
+            );
+        }
+    }
 }
