@@ -481,11 +481,19 @@ mod tests {
             b2: vec![0.0, 0.25],
         };
         let y = m.regress(&[0.5]);
-        assert!(y[0].abs() < 1e-7 && (y[1] - 1.174_234).abs() < 1e-5, "{y:?}");
+        assert!(
+            y[0].abs() < 1e-7 && (y[1] - 1.174_234).abs() < 1e-5,
+            "{y:?}"
+        );
         // (sin x0, x0 x1) on [-1, 1]^2
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
         let xs: Vec<Vec<f32>> = (0..400)
-            .map(|_| vec![rng.random_range(-1.0..1.0f32), rng.random_range(-1.0..1.0f32)])
+            .map(|_| {
+                vec![
+                    rng.random_range(-1.0..1.0f32),
+                    rng.random_range(-1.0..1.0f32),
+                ]
+            })
             .collect();
         let ys: Vec<Vec<f32>> = xs.iter().map(|x| vec![x[0].sin(), x[0] * x[1]]).collect();
         let t = Training {
@@ -495,9 +503,16 @@ mod tests {
         };
         let (m, losses) = Mlp::train_regression(&xs, &ys, &t).unwrap();
         m.validate().unwrap();
-        assert!(losses[losses.len() - 1] < 1e-3, "{:?}", &losses[losses.len() - 3..]);
+        assert!(
+            losses[losses.len() - 1] < 1e-3,
+            "{:?}",
+            &losses[losses.len() - 3..]
+        );
         let y = m.regress(&[0.5, -0.5]);
-        assert!((y[0] - 0.5f32.sin()).abs() < 0.05 && (y[1] + 0.25).abs() < 0.05, "{y:?}");
+        assert!(
+            (y[0] - 0.5f32.sin()).abs() < 0.05 && (y[1] + 0.25).abs() < 0.05,
+            "{y:?}"
+        );
         // targets of unequal length, or one, are refused
         assert!(matches!(
             Mlp::train_regression(&xs[..2], &[vec![1.0, 2.0], vec![1.0]], &t),
@@ -505,5 +520,4 @@ mod tests {
         ));
         assert!(Mlp::train_regression(&xs[..1], &[vec![1.0]], &t).is_err());
     }
-
 }
