@@ -116,40 +116,39 @@ impl Answers {
         if self.answered {
             return None;
         }
-        let waited = now_ns.saturating_sub(asked.requested_ns);
         let made = seen.filter(|s| {
             s.probability >= MIN_PROBABILITY
                 && !matches!(s.gesture, Gesture::Idle | Gesture::Distracted)
         });
-        let Some(s) = made else {
-            self.run = None;
-            return (asked.timeout_ns > 0 && waited >= asked.timeout_ns)
-                .then(|| self.finish(asked, None, asked.timeout_ns as f32 / 1e9, MAX_ERROR));
-        };
-        let p = PeopleModels::class_of(asked.gesture).map_or(0.0, |c| s.posterior[c]);
-        let run = match self.run {
-            Some(r) if r.gesture == s.gesture => Run {
-                frames: r.frames + 1,
-                asked_probability: r.asked_probability + p,
-                ..r
-            },
-            _ => Run {
-                gesture: s.gesture,
-                start_ns: now_ns,
-                frames: 1,
-                asked_probability: p,
-            },
-        };
-        self.run = Some(run);
-        if run.frames >= self.hold_frames {
-            let rt = run.start_ns.saturating_sub(asked.requested_ns) as f32 / 1e9;
-            let error = MAX_ERROR * (1.0 - run.asked_probability / run.frames as f32);
-            return Some(self.finish(asked, Some(run.gesture), rt, error.clamp(0.0, MAX_ERROR)));
+        match made {
+            Some(s) => {
+                let p = PeopleModels::class_of(asked.gesture).map_or(0.0, |c| s.posterior[c]);
+                let run = match self.run {
+                    Some(r) if r.gesture == s.gesture => Run {
+                        frames: r.frames + 1,
+                        asked_probability: r.asked_probability + p,
+                        ..r
+                    },
+                    _ => Run {
+                        gesture: s.gesture,
+                        start_ns: now_ns,
+                        frames: 1,
+                        asked_probability: p,
+                    },
+                };
+                self.run = Some(run);
+                if run.frames >= self.hold_frames {
+                    let rt = run.start_ns.saturating_sub(asked.requested_ns) as f32 / 1e9;
+                    let error = MAX_ERROR * (1.0 - run.asked_probability / run.frames as f32);
+                    let error = error.clamp(0.0, MAX_ERROR);
+                    return Some(self.finish(asked, Some(run.gesture), rt, error));
+                }
+            }
+            None => self.run = None,
         }
-        if asked.timeout_ns > 0 && waited >= asked.timeout_ns {
-            return Some(self.finish(asked, None, asked.timeout_ns as f32 / 1e9, MAX_ERROR));
-        }
-        None
+        let waited = now_ns.saturating_sub(asked.requested_ns);
+        (asked.timeout_ns > 0 && waited >= asked.timeout_ns)
+            .then(|| self.finish(asked, None, asked.timeout_ns as f32 / 1e9, MAX_ERROR))
     }
 
     fn finish(&mut self, asked: Asked, gesture: Option<Gesture>, rt: f32, error: f32) -> Answer {

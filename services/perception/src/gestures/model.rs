@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::features::{FEATURE_NAMES, FEATURES};
 use crate::temporal::mlp::Mlp;
-use crate::temporal::models::{Classifier, ModelsError, names};
+use crate::temporal::models::{Classifier, ModelsError, names, parse_stamped};
 
 /// The file's format name.
 pub const FORMAT: &str = "bica-perception-people";
@@ -108,19 +108,7 @@ impl PeopleModels {
 
     /// Models from a file's text, checked.
     pub fn from_toml(origin: &str, text: &str) -> Result<Self, ModelsError> {
-        let m: PeopleModels = toml::from_str(text).map_err(|e| ModelsError::Syntax {
-            origin: origin.into(),
-            why: e.to_string().trim_end().to_owned(),
-        })?;
-        if m.format != FORMAT || m.version != VERSION {
-            return Err(ModelsError::Version {
-                origin: origin.into(),
-                format: m.format,
-                version: m.version,
-                want_format: FORMAT,
-                want_version: VERSION,
-            });
-        }
+        let m: PeopleModels = parse_stamped(origin, text, FORMAT, VERSION)?;
         m.gesture
             .check(origin, "gesture", &FEATURE_NAMES, gesture_classes())?;
         m.face

@@ -7,6 +7,7 @@
 //! world's samples) are embedded, so the embedded default runs without a file.
 
 use bica_shm_types::task::{Colour, Shape};
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use super::mlp::{Mlp, MlpError};
@@ -146,6 +147,39 @@ pub enum ModelsError {
     },
 }
 
+/// What every models file opens with: which format and version it is.
+#[derive(Deserialize)]
+struct Stamp {
+    format: String,
+    version: u32,
+}
+
+/// A models file's text as `T` (the objects' or the people's file), once its format and
+/// version are `want_format` and `want_version`. The stamp is read first, so a file of another
+/// version is refused by its version even when its layout has changed too.
+pub fn parse_stamped<T: DeserializeOwned>(
+    origin: &str,
+    text: &str,
+    want_format: &'static str,
+    want_version: u32,
+) -> Result<T, ModelsError> {
+    let syntax = |e: toml::de::Error| ModelsError::Syntax {
+        origin: origin.into(),
+        why: e.to_string().trim_end().to_owned(),
+    };
+    let stamp: Stamp = toml::from_str(text).map_err(syntax)?;
+    if stamp.format != want_format || stamp.version != want_version {
+        return Err(ModelsError::Version {
+            origin: origin.into(),
+            format: stamp.format,
+            version: stamp.version,
+            want_format,
+            want_version,
+        });
+    }
+    toml::from_str(text).map_err(syntax)
+}
+
 /// Owned copies of names.
 pub fn names(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| (*s).to_owned()).collect()
@@ -212,19 +246,7 @@ impl Models {
 
     /// Models from a file's text, checked.
     pub fn from_toml(origin: &str, text: &str) -> Result<Self, ModelsError> {
-        let m: Models = toml::from_str(text).map_err(|e| ModelsError::Syntax {
-            origin: origin.into(),
-            why: e.to_string().trim_end().to_owned(),
-        })?;
-        if m.format != FORMAT || m.version != VERSION {
-            return Err(ModelsError::Version {
-                origin: origin.into(),
-                format: m.format,
-                version: m.version,
-                want_format: FORMAT,
-                want_version: VERSION,
-            });
-        }
+        let m: Models = parse_stamped(origin, text, FORMAT, VERSION)?;
         m.colour
             .check(origin, "colour", &COLOUR_FEATURES, colour_classes())?;
         m.shape
@@ -268,6 +290,12 @@ mod tests {
         let err = |t: &str| Models::from_toml("m.toml", t).unwrap_err().to_string();
         assert!(err("hello").contains("m.toml: not a models file"));
         assert!(err(&text.replace("version = 1", "version = 9")).contains("version 9"));
+        // a file of another version is named by its stamp, whatever its layout
+        let e = err("format = \"bica-perception-models\"\nversion = 2\nnets = 3\n");
+        assert!(
+            e.contains("version 2") && !e.contains("not a models file"),
+            "{e}"
+        );
         let e = err(&text.replace("\"purple\"", "\"pink\""));
         assert!(e.contains("colour network's classes"), "{e}");
         let e = err(&text.replace("\"flat_top\"", "\"flatness\""));
