@@ -17,7 +17,7 @@ use crate::thalamus::depth::DepthImage;
 use crate::thalamus::skeleton::angle_deg;
 
 /// Features of one frame.
-pub const FEATURES: usize = 16;
+pub const FEATURES: usize = 19;
 /// Their names, in order (the models file lists them).
 pub const FEATURE_NAMES: [&str; FEATURES] = [
     "left_hand_left",
@@ -33,9 +33,12 @@ pub const FEATURE_NAMES: [&str; FEATURES] = [
     "right_hip_deg",
     "lean_forward",
     "shoulder_twist",
-    "head_tracked",
+    "head_state",
     "head_rise",
     "hands_apart_sway",
+    "left_hand_stand_in",
+    "right_hand_stand_in",
+    "head_rise_fast",
 ];
 
 /// Frames of history kept: 2.5 s at 30 Hz.
@@ -44,6 +47,9 @@ pub const HISTORY: usize = 75;
 const RISE_FRAMES: usize = 75;
 /// The hands' sway (clapping) over this many (1 s: two claps).
 const SWAY_FRAMES: usize = 30;
+/// The head's quick rise over this many (0.5 s): rising from a seat shows in it from the
+/// start, before the slow rise has grown past a lean's.
+const FAST_RISE_FRAMES: usize = 15;
 
 /// A person's axes in camera space.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,26 +112,47 @@ pub fn body_frame(s: &Skeleton, up: Vec3) -> Option<BodyFrame> {
 pub struct FrameFeatures {
     /// The body frame.
     pub frame: BodyFrame,
-    /// Features 0..13 of [`FEATURE_NAMES`] (the history's are filled by [`History`]).
+    /// The features of [`FEATURE_NAMES`] but the history's (14, 15 and 18, filled by
+    /// [`History`]).
     pub values: [f32; FEATURES],
     /// The head's height (m, along up), for the history.
     pub head_up_m: f32,
     /// The hands' distance (over the scale), for the history.
     pub hands_apart: f32,
-    /// The head joint (skeleton space, m).
+    /// The head joint, or its stand-in (skeleton space, m).
     pub head: Vec3,
+    /// The head in the body frame, over the scale.
+    pub head_local: [f32; 3],
 }
 
-/// The features of one skeleton, or `None` without its shoulders and head. A hand out of the
-/// image stands in by its wrist, or its elbow; hips or knees out of it read as seated (90
-/// degrees).
+/// Where a head out of the image stands in: this far above the shoulder centre, over the
+/// shoulders' width (a child's head's centre is about half their shoulders' width above them).
+const HEAD_STAND_IN: f32 = 0.5;
+
+/// The features of one skeleton, or `None` without its shoulders. A standing child's head and
+/// raised hands leave the top of the image, so what is missing stands in:
+/// - a hand by its wrist, or its elbow, or (the whole arm out) its shoulder, and its stand-in
+///   feature says which (0 the hand, 0.5 the wrist, 1 the elbow, 1.5 the shoulder): hands
+///   raised out of the image leave their elbows by the head, where hands showing the face
+///   would be;
+/// - the head by a point above the shoulders ([`HEAD_STAND_IN`]), its state 0 (1 tracked, 0.5
+///   inferred);
+/// - hips or knees read as seated (90 degrees).
 pub fn frame_features(s: &Skeleton, up: Vec3) -> Option<FrameFeatures> {
     use JointId::*;
     let f = body_frame(s, up)?;
-    let head = at(s, Head)?;
-    let hand = |ids: [JointId; 3]| ids.iter().find_map(|&id| at(s, id));
-    let hl = hand([HandLeft, WristLeft, ElbowLeft])?;
-    let hr = hand([HandRight, WristRight, ElbowRight])?;
+    let (head, head_state) = match at(s, Head) {
+        Some(p) if s.joint(Head).state == tracking::TRACKED => (p, 1.0),
+        Some(p) => (p, 0.5),
+        None => (f.origin + up * (HEAD_STAND_IN * f.scale), 0.0),
+    };
+    let hand = |ids: [JointId; 4]| {
+        ids.iter()
+            .enumerate()
+            .find_map(|(k, &id)| at(s, id).map(|p| (p, 0.5 * k as f32)))
+    };
+    let (hl, stand_in_l) = hand([HandLeft, WristLeft, ElbowLeft, ShoulderLeft])?;
+    let (hr, stand_in_r) = hand([HandRight, WristRight, ElbowRight, ShoulderRight])?;
     let (l, r) = (f.local(hl), f.local(hr));
     let down = at(s, HipCenter).or(at(s, Spine)).map(|p| p - f.origin);
     let hip_deg = |h: JointId, k: JointId| -> f32 {
@@ -144,16 +171,22 @@ pub fn frame_features(s: &Skeleton, up: Vec3) -> Option<FrameFeatures> {
     v[9] = hip_deg(HipLeft, KneeLeft) / 90.0;
     v[10] = hip_deg(HipRight, KneeRight) / 90.0;
     v[11] = f.local(head)[2];
-    // how far the left shoulder is nearer the camera than the right: a turned torso
-    let (sl, sr) = (at(s, ShoulderLeft)?, at(s, ShoulderRight)?);
-    v[12] = (sl - sr).dot(f.forward) / f.scale;
-    v[13] = f32::from(s.joint(Head).state == tracking::TRACKED);
+    // a torso turned from the camera: the sine of the level angle from the chest's forward to
+    // the camera (positive turned to the person's left)
+    let to_camera = -f.origin;
+    v[12] = (to_camera - up * to_camera.dot(up))
+        .try_normalize()
+        .map_or(0.0, |c| c.cross(f.forward).dot(up));
+    v[13] = head_state;
+    v[16] = stand_in_l;
+    v[17] = stand_in_r;
     Some(FrameFeatures {
         frame: f,
         values: v,
         head_up_m: head.dot(up),
         hands_apart,
         head,
+        head_local: f.local(head),
     })
 }
 
@@ -206,13 +239,21 @@ pub fn head_cover(depth: &DepthImage, head: Vec3) -> [f32; 2] {
     [near as f32 / n as f32, *median]
 }
 
+/// A hand whose own joint was seen this many frames ago at most is remembered there while its
+/// elbow or shoulder stands in (2.5 s).
+const REMEMBER_FRAMES: u32 = HISTORY as u32;
+
 /// The last frames' head heights and hands' distances, for the movements: standing up or
-/// sitting down (the head's rise), clapping (the hands' sway). A frame without a person breaks
-/// the history.
+/// sitting down (the head's rise), clapping (the hands' sway); and where each hand was last
+/// seen. A frame without a person breaks the history.
 #[derive(Debug, Clone)]
 pub struct History {
     head_up: [f32; HISTORY],
     apart: [f32; HISTORY],
+    /// Each hand's last position of its own (body frame, over the scale) ...
+    seen_hand: [[f32; 3]; 2],
+    /// ... and the frames since (past [`REMEMBER_FRAMES`]: forgotten).
+    seen_age: [u32; 2],
     /// Frames held (up to HISTORY), the newest at `next - 1`.
     len: usize,
     next: usize,
@@ -230,6 +271,8 @@ impl History {
         Self {
             head_up: [0.0; HISTORY],
             apart: [0.0; HISTORY],
+            seen_hand: [[0.0; 3]; 2],
+            seen_age: [u32::MAX; 2],
             len: 0,
             next: 0,
         }
@@ -238,12 +281,44 @@ impl History {
     /// Forgets every frame (the person was lost).
     pub fn clear(&mut self) {
         self.len = 0;
+        self.seen_age = [u32::MAX; 2];
+    }
+
+    /// A hand its elbow or shoulder stands for, raised out of the image, is put where it was
+    /// last seen, so long as that was lately: whether it left the image over the head (arms
+    /// up) or from beside it (showing the head) tells the two apart once the elbows are gone
+    /// too. The hands' distances are taken again.
+    fn remember_hands(&mut self, f: &mut FrameFeatures) {
+        for side in 0..2 {
+            let at = 3 * side;
+            let stand_in = f.values[16 + side];
+            self.seen_age[side] = self.seen_age[side].saturating_add(1);
+            if stand_in == 0.0 {
+                self.seen_hand[side].copy_from_slice(&f.values[at..at + 3]);
+                self.seen_age[side] = 0;
+            } else if stand_in >= 1.0 && self.seen_age[side] <= REMEMBER_FRAMES {
+                f.values[at..at + 3].copy_from_slice(&self.seen_hand[side]);
+            }
+        }
+        let d = |a: &[f32], b: &[f32]| {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f32>()
+                .sqrt()
+        };
+        f.values[6] = d(&f.values[0..3], &f.head_local);
+        f.values[7] = d(&f.values[3..6], &f.head_local);
+        f.values[8] = d(&f.values[0..3], &f.values[3..6]);
+        f.hands_apart = f.values[8];
     }
 
     /// Adds a frame's features and fills in the movement features: the head's rise over the
-    /// last 2.5 s (over the scale; over as much history as there is) and the hands' distance's
-    /// standard deviation over the last second.
+    /// last 2.5 s and over the last 0.5 s (over the scale; over as much history as there is)
+    /// and the hands' distance's standard deviation over the last second. A hand out of the
+    /// image is first put where it was last seen ([`History`]'s memory of it).
     pub fn push(&mut self, f: &mut FrameFeatures) {
+        self.remember_hands(f);
         self.head_up[self.next] = f.head_up_m;
         self.apart[self.next] = f.hands_apart;
         self.next = (self.next + 1) % HISTORY;
@@ -251,6 +326,8 @@ impl History {
         let back = |k: usize| (self.next + HISTORY - 1 - k) % HISTORY;
         let oldest = back(self.len.min(RISE_FRAMES) - 1);
         f.values[14] = (f.head_up_m - self.head_up[oldest]) / f.frame.scale;
+        let recent = back(self.len.min(FAST_RISE_FRAMES) - 1);
+        f.values[18] = (f.head_up_m - self.head_up[recent]) / f.frame.scale;
         let n = self.len.min(SWAY_FRAMES);
         let mean = (0..n).map(|k| self.apart[back(k)]).sum::<f32>() / n as f32;
         let var = (0..n)
@@ -276,6 +353,8 @@ pub fn mirrored(v: &[f32; FEATURES]) -> [f32; FEATURES] {
     m[9] = v[10];
     m[10] = v[9];
     m[12] = -v[12];
+    m[16] = v[17];
+    m[17] = v[16];
     m
 }
 
@@ -341,13 +420,15 @@ mod tests {
         // seated: thighs straight forward from a vertical torso, 90 degrees, over 90
         assert!((v[9] - 1.0).abs() < 1e-5 && (v[10] - 1.0).abs() < 1e-5);
         assert_eq!((v[11], v[12], v[13]), (0.0, 0.0, 1.0));
+        // every hand its own
+        assert_eq!((v[16], v[17]), (0.0, 0.0));
         // the mirror swaps the hands' and hips' values
         let m = mirrored(&v);
         assert_eq!((m[0], m[6], m[9]), (-v[3], v[7], v[10]));
     }
 
     #[test]
-    fn a_missing_shoulder_gives_no_features_and_a_missing_hand_its_wrist() {
+    fn a_missing_shoulder_gives_no_features_and_what_is_out_of_the_image_stands_in() {
         let mut s = person();
         s.joints[JointId::ShoulderLeft as usize].state = tracking::NOT_TRACKED;
         assert!(frame_features(&s, Vec3::Y).is_none());
@@ -365,6 +446,111 @@ mod tests {
             v[1]
         );
         assert_eq!(v[10], 1.0, "no right knee: seated");
+        assert_eq!(
+            (v[16], v[17]),
+            (0.5, 0.0),
+            "the left hand's stand-in is its wrist"
+        );
+        // no hand or wrist: the elbow, and the mirror moves its stand-in to the right
+        s.joints[JointId::WristLeft as usize].state = tracking::NOT_TRACKED;
+        s.joints[JointId::ElbowLeft as usize] = Joint {
+            position: [-0.2, 0.45, 1.5],
+            state: tracking::TRACKED,
+        };
+        let v = frame_features(&s, Vec3::Y).unwrap().values;
+        assert_eq!(v[16], 1.0);
+        assert!(
+            (v[1] - 0.05 / 0.3).abs() < 1e-5,
+            "the elbow's height: {}",
+            v[1]
+        );
+        assert_eq!((mirrored(&v)[16], mirrored(&v)[17]), (0.0, 1.0));
+        // the whole arm and the head out of the image (above it): the shoulder, and a head
+        // half the shoulders' width (0.15 m) above their centre
+        s.joints[JointId::ElbowLeft as usize].state = tracking::NOT_TRACKED;
+        s.joints[JointId::Head as usize].state = tracking::NOT_TRACKED;
+        let f = frame_features(&s, Vec3::Y).unwrap();
+        assert_eq!((f.values[16], f.values[13]), (1.5, 0.0));
+        assert!(
+            (f.head - Vec3::new(0.0, 0.55, 1.5)).length() < 1e-6,
+            "{}",
+            f.head
+        );
+        // the shoulder at 0.15 m left, level with the centre: 0.5 and 0 over the scale
+        assert!((f.values[0] - 0.5).abs() < 1e-5 && f.values[1].abs() < 1e-6);
+        // from the shoulder to the stand-in head: sqrt(0.15^2 + 0.15^2) over 0.3
+        assert!(
+            (f.values[6] - 0.5f32.sqrt()).abs() < 1e-5,
+            "{}",
+            f.values[6]
+        );
+    }
+
+    #[test]
+    fn a_torso_turned_from_the_camera_shows_its_turn() {
+        // the shoulders turned 30 degrees to the person's left about their centre: the left
+        // one 0.15 sin 30 further from the camera, both 0.15 cos 30 out
+        let mut s = person();
+        let (c, n) = (
+            0.15 * 30f32.to_radians().cos(),
+            0.15 * 30f32.to_radians().sin(),
+        );
+        s.joints[JointId::ShoulderLeft as usize].position = [-c, 0.4, 1.5 + n];
+        s.joints[JointId::ShoulderRight as usize].position = [c, 0.4, 1.5 - n];
+        let v = frame_features(&s, Vec3::Y).unwrap().values;
+        // sin 30
+        assert!((v[12] - 0.5).abs() < 1e-5, "{}", v[12]);
+        assert!((mirrored(&v)[12] + 0.5).abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_hand_raised_out_of_the_image_is_remembered_where_last_seen() {
+        let mut h = History::new();
+        // the left hand seen above the left shoulder: 0.15 m out, 0.3 m up
+        let mut s = person();
+        s.joints[JointId::HandLeft as usize].position = [-0.15, 0.7, 1.5];
+        let mut f = frame_features(&s, Vec3::Y).unwrap();
+        h.push(&mut f);
+        // then gone with its wrist: its elbow (at the shoulder's height, 0.2 m out) stands in
+        s.joints[JointId::HandLeft as usize].state = tracking::NOT_TRACKED;
+        s.joints[JointId::ElbowLeft as usize] = Joint {
+            position: [-0.2, 0.4, 1.5],
+            state: tracking::TRACKED,
+        };
+        let mut f = frame_features(&s, Vec3::Y).unwrap();
+        assert!(
+            (f.values[1]).abs() < 1e-6,
+            "the elbow's height before the memory"
+        );
+        h.push(&mut f);
+        // 0.15 and 0.3 over 0.3; to the head (0, 0.6): sqrt(0.15^2 + 0.1^2) over 0.3
+        assert!((f.values[0] - 0.5).abs() < 1e-5 && (f.values[1] - 1.0).abs() < 1e-5);
+        assert!(
+            (f.values[6] - 0.0325f32.sqrt() / 0.3).abs() < 1e-4,
+            "{}",
+            f.values[6]
+        );
+        // to the right hand (0.18 right, 0.4 down): sqrt(0.33^2 + 0.7^2) over 0.3
+        assert!(
+            (f.values[8] - 0.5989f32.sqrt() / 0.3).abs() < 1e-4,
+            "{}",
+            f.values[8]
+        );
+        assert_eq!(f.values[16], 1.0, "still said to stand in");
+        // 2.5 s on it is forgotten: the elbow again
+        for _ in 0..HISTORY {
+            f = frame_features(&s, Vec3::Y).unwrap();
+            h.push(&mut f);
+        }
+        assert!(f.values[1].abs() < 1e-6, "{}", f.values[1]);
+        // a lost person forgets it at once
+        let mut s2 = person();
+        s2.joints[JointId::HandLeft as usize].position = [-0.15, 0.7, 1.5];
+        h.push(&mut frame_features(&s2, Vec3::Y).unwrap());
+        h.clear();
+        let mut f = frame_features(&s, Vec3::Y).unwrap();
+        h.push(&mut f);
+        assert!(f.values[1].abs() < 1e-6, "{}", f.values[1]);
     }
 
     #[test]
@@ -423,6 +609,8 @@ mod tests {
         }
         // the head rose 0.3 m over the window: over 0.3, 1
         assert!((last[14] - 1.0).abs() < 1e-4, "{}", last[14]);
+        // and 14 of its 74 steps in the last 15 frames: 0.3 * 14 / 74 over 0.3
+        assert!((last[18] - 14.0 / 74.0).abs() < 1e-4, "{}", last[18]);
         // apart 1.2 or 0.133 over the scale, about half the time each: sd near 0.53
         assert!(last[15] > 0.45 && last[15] < 0.56, "{}", last[15]);
         // and still hands show no sway
@@ -432,5 +620,6 @@ mod tests {
             still.push(&mut f);
         }
         assert!(f.values[15].abs() < 1e-6 && f.values[14].abs() < 1e-6);
+        assert!(f.values[18].abs() < 1e-6);
     }
 }

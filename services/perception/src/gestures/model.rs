@@ -13,8 +13,9 @@ use crate::temporal::models::{Classifier, ModelsError, names, parse_stamped};
 
 /// The file's format name.
 pub const FORMAT: &str = "bica-perception-people";
-/// The file's version.
-pub const VERSION: u32 = 1;
+/// The file's version: 2 has the hands' stand-ins, the quick rise and the torso's turn from
+/// the camera (1's turn was always 0).
+pub const VERSION: u32 = 2;
 /// The embedded default networks.
 pub const EMBEDDED: &str = include_str!("../../models/people.toml");
 
@@ -38,7 +39,7 @@ pub const GESTURES: [Gesture; 13] = [
 
 /// The face network's inputs: these of the frame's features, then what covers the head
 /// ([`super::features::head_cover`]).
-pub const FACE_INPUTS: [usize; 9] = [1, 2, 4, 5, 6, 7, 11, 12, 13];
+pub const FACE_INPUTS: [usize; 11] = [1, 2, 4, 5, 6, 7, 11, 12, 13, 16, 17];
 /// The names of the two cover inputs.
 pub const COVER_NAMES: [&str; 2] = ["head_cover_share", "head_front_m"];
 /// The face network's inputs in all.
@@ -148,11 +149,11 @@ mod tests {
         assert_eq!(m.face.mlp.inputs(), FACE_INPUT_COUNT);
         let text = m.to_toml();
         assert_eq!(PeopleModels::from_toml("again", &text).unwrap(), m);
-        let old = text.replacen("version = 1", "version = 0", 1);
+        let old = text.replacen("version = 2", "version = 1", 1);
         let e = PeopleModels::from_toml("old.toml", &old)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("old.toml") && e.contains("version 0"), "{e}");
+        assert!(e.contains("old.toml") && e.contains("version 1"), "{e}");
         let renamed = text.replacen("\"hands_apart\"", "\"hands\"", 1);
         let e = PeopleModels::from_toml("f.toml", &renamed)
             .unwrap_err()

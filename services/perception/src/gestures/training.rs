@@ -1,6 +1,7 @@
 //! Frames of the world's child at play ([`crate::play`]), each labelled by the world's truth:
-//! the gesture being held (frames still moving into it are left unlabelled: neither posture)
-//! and whether the face shows. The gesture network learns each frame and its mirror image (the
+//! the gesture being held (frames still moving into it are left unlabelled: neither posture;
+//! but standing up and sitting down are their movement, learnt from half way through it, see
+//! [`training_label`]) and whether the face shows. The gesture network learns each frame and its mirror image (the
 //! same gesture with the other hand or leg); the face network every frame with a skeleton.
 
 use bica_shm_types::WorldTruth;
@@ -25,7 +26,7 @@ pub struct PersonSample {
     pub t_s: f64,
     /// Its features.
     pub features: [f32; FEATURES],
-    /// The gesture held, if the body has settled into one the network knows.
+    /// The gesture learnt: held, or the rise or fall under way ([`training_label`]).
     pub gesture: Option<Gesture>,
     /// Whether the face shows (the truth's).
     pub face: bool,
@@ -58,6 +59,27 @@ pub fn held_gesture(truth: &WorldTruth, t_s: f64) -> Option<Gesture> {
     (since >= f64::from(reach_time(g)) && PeopleModels::class_of(g).is_some()).then_some(g)
 }
 
+/// The share of its reach time after which standing up or sitting down is learnt as itself:
+/// by then the head's quick rise (or fall) shows it, and a body half way up, leaning forward,
+/// would otherwise be learnt as nothing and read as showing a leg.
+pub const MOVEMENT_FROM: f64 = 0.5;
+
+/// The gesture a frame is learnt as: the one held ([`held_gesture`]), or standing up or sitting
+/// down from [`MOVEMENT_FROM`] of its reach time on.
+pub fn training_label(truth: &WorldTruth, t_s: f64) -> Option<Gesture> {
+    if truth.person_count == 0 {
+        return None;
+    }
+    let p = &truth.people[0];
+    match Gesture::from_id(p.gesture)? {
+        g @ (Gesture::StandUp | Gesture::SitDown) => {
+            let since = t_s - p.gesture_started_ns as f64 / 1e9;
+            (since >= MOVEMENT_FROM * f64::from(reach_time(g))).then_some(g)
+        }
+        _ => held_gesture(truth, t_s),
+    }
+}
+
 /// The labelled frames of `seconds` of play under `seed` with a child of `profile`.
 pub fn collect(
     seed: u64,
@@ -88,7 +110,7 @@ pub fn collect(
             profile,
             t_s: f.t_s,
             features: feat.values,
-            gesture: held_gesture(f.truth, f.t_s),
+            gesture: training_label(f.truth, f.t_s),
             face: f.truth.person_count > 0 && f.truth.people[0].face_visible != 0,
             cover: head_cover(&depth, feat.head),
         });
@@ -144,4 +166,37 @@ pub fn train(
         face_accuracy: share(&face, &fx, &fy),
     };
     Ok((PeopleModels::new(gesture, face, trained), report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The truth of a child who began `g` at 1 s.
+    fn truth(g: Gesture) -> Box<WorldTruth> {
+        let mut t: Box<WorldTruth> = bytemuck::zeroed_box();
+        t.person_count = 1;
+        t.people[0].gesture = g.id();
+        t.people[0].gesture_started_ns = 1_000_000_000;
+        t
+    }
+
+    #[test]
+    fn standing_up_is_learnt_from_half_way_and_other_gestures_once_held() {
+        // standing up takes 1.6 s to reach: learnt from 0.8 s on, held from 1.6 s
+        let up = truth(Gesture::StandUp);
+        assert_eq!(training_label(&up, 1.75), None);
+        assert_eq!(training_label(&up, 1.85), Some(Gesture::StandUp));
+        assert_eq!(held_gesture(&up, 1.85), None);
+        assert_eq!(held_gesture(&up, 2.65), Some(Gesture::StandUp));
+        // arms up takes 1.0 s, and is learnt only once held
+        let arms = truth(Gesture::ArmsUp);
+        assert_eq!(training_label(&arms, 1.85), None);
+        assert_eq!(training_label(&arms, 2.05), Some(Gesture::ArmsUp));
+        // looking is not a class of the network; nobody is no label
+        assert_eq!(training_label(&truth(Gesture::Looking), 9.0), None);
+        let mut nobody = truth(Gesture::StandUp);
+        nobody.person_count = 0;
+        assert_eq!(training_label(&nobody, 9.0), None);
+    }
 }

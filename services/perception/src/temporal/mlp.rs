@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 /// Neurons in the hidden layer (the thesis's 10).
 pub const HIDDEN: usize = 10;
 /// Most inputs a model may take.
-pub const MAX_INPUTS: usize = 16;
+pub const MAX_INPUTS: usize = 24;
 /// Most classes a model may tell apart.
 pub const MAX_CLASSES: usize = 16;
 
