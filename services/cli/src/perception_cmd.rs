@@ -88,7 +88,8 @@ pub enum PerceptionCommand {
     ///
     /// Either --train and --test (a test set made with other seeds, e.g. `bica perception
     /// dataset --first-seed 5000`: scenes never used in training), or --data with a share of
-    /// its scenes held out.
+    /// its scenes held out. With --people, also (or only) the person's gestures, answers and
+    /// face on plays of the world's child.
     Evaluate {
         /// The training set (CSV from `bica perception dataset`).
         #[arg(long, value_name = "FILE", requires = "test", conflicts_with = "data")]
@@ -97,7 +98,7 @@ pub enum PerceptionCommand {
         #[arg(long, value_name = "FILE", requires = "train", conflicts_with = "data")]
         test: Option<PathBuf>,
         /// One dataset, split by scene into training and test sets.
-        #[arg(long, value_name = "FILE", required_unless_present = "train")]
+        #[arg(long, value_name = "FILE", required_unless_present_any = ["train", "people"])]
         data: Option<PathBuf>,
         /// With --data: the share of its scenes held out for the test (0.05 to 0.9).
         #[arg(long, default_value_t = 0.3)]
@@ -123,6 +124,8 @@ pub enum PerceptionCommand {
         /// evaluation.md, roc.png and confusion.png; files there of those names are replaced.
         #[arg(long, value_name = "DIR")]
         report: Option<PathBuf>,
+        #[command(flatten)]
+        people: crate::perception_people_cmd::PeopleArgs,
     },
 }
 
@@ -191,14 +194,16 @@ pub fn run(command: PerceptionCommand) -> anyhow::Result<()> {
             cnn_epochs,
             models,
             report,
+            people,
         } => {
             let sets = match (train, test, data) {
-                (Some(train), Some(test), None) => Sets::Two { train, test },
-                (None, None, Some(data)) => Sets::Split {
+                (Some(train), Some(test), None) => Some(Sets::Two { train, test }),
+                (None, None, Some(data)) => Some(Sets::Split {
                     data,
                     held_out,
                     seed,
-                },
+                }),
+                (None, None, None) if people.people => None,
                 _ => anyhow::bail!("give either --train and --test, or --data"),
             };
             let mut ms: Vec<Model> = Vec::new();
@@ -208,7 +213,32 @@ pub fn run(command: PerceptionCommand) -> anyhow::Result<()> {
                     ms.push(m);
                 }
             }
-            compare(&sets, seed, epochs, cnn_epochs, ms, report.as_deref())
+            if let Some(dir) = &report {
+                // before the minutes of work: a report that cannot be written is said at once
+                prepare_report_dir(dir)?;
+            }
+            let mut r = report::Report::new("bica perception evaluate", String::new());
+            if let Some(sets) = &sets {
+                compare(
+                    sets,
+                    seed,
+                    epochs,
+                    cnn_epochs,
+                    ms,
+                    report.as_deref(),
+                    &mut r,
+                )?;
+            }
+            if people.people {
+                r.push(crate::perception_people_cmd::evaluate_people(&people)?);
+            }
+            if let Some(dir) = &report {
+                let md = dir.join("evaluation.md");
+                bica_os::fs::write_private_atomically(&md, r.to_markdown().as_bytes())
+                    .with_context(|| format!("writing {}", md.display()))?;
+                eprintln!("perception evaluate: report written to {}", md.display());
+            }
+            Ok(())
         }
     }
 }
@@ -232,6 +262,7 @@ fn compare(
     cnn_epochs: usize,
     models: Vec<Model>,
     report_dir: Option<&std::path::Path>,
+    r: &mut report::Report,
 ) -> anyhow::Result<()> {
     anyhow::ensure!(
         (1..=100_000).contains(&epochs),
@@ -241,10 +272,6 @@ fn compare(
         (1..=10_000).contains(&cnn_epochs),
         "--cnn-epochs must be 1 to 10000"
     );
-    if let Some(dir) = report_dir {
-        // before the minutes of training: a report that cannot be written is said at once
-        prepare_report_dir(dir)?;
-    }
     let (train_set, test_set, how) = match sets {
         Sets::Two { train, test } => (
             read_dataset(train)?,
@@ -328,17 +355,10 @@ fn compare(
         if crate::perception_pictures::confusion(&dir.join("confusion.png"), &e)? {
             pictures.push(("confusion.png", "confusion matrices of the MLP and the CNN"));
         }
-        let mut r = report::Report::new(
-            "bica perception evaluate",
-            format!(
-                "{how}; seed {seed}, MLP {epochs} epochs, CNN {cnn_epochs} epochs. Thesis figures: Table 3.1 (its own data: 122 samples)."
-            ),
+        r.preamble = format!(
+            "{how}; seed {seed}, MLP {epochs} epochs, CNN {cnn_epochs} epochs. Thesis figures: Table 3.1 (its own data: 122 samples)."
         );
         r.push(report::classification_section(&e, &pictures));
-        let md = dir.join("evaluation.md");
-        bica_os::fs::write_private_atomically(&md, r.to_markdown().as_bytes())
-            .with_context(|| format!("writing {}", md.display()))?;
-        eprintln!("perception evaluate: report written to {}", md.display());
     }
     Ok(())
 }

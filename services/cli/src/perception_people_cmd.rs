@@ -7,6 +7,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::Context;
 use rayon::prelude::*;
 
+use bica_perception::evaluate::{self, people};
+use bica_perception::gestures::model::PeopleModels;
 use bica_perception::gestures::training::{self, PersonSample};
 use bica_perception::play::{ChildProfile, PlaySettings};
 use bica_perception::temporal::mlp::Training;
@@ -83,4 +85,55 @@ pub fn train_people(
         .with_context(|| format!("writing {}", out.display()))?;
     eprintln!("perception train-people: written to {}", out.display());
     Ok(())
+}
+
+/// `bica perception evaluate --people`: the person's recognition on plays of the world's child.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PeopleArgs {
+    /// Also score the people networks: each seed's play with a child of each profile, against
+    /// the world's truth (answers, settled gestures, face presence, response times).
+    #[arg(long)]
+    pub people: bool,
+    /// The people file to score (the embedded networks without it).
+    #[arg(long, value_name = "FILE", requires = "people")]
+    pub people_models: Option<std::path::PathBuf>,
+    /// The first play's seed (5000 on: seeds `train-people` does not use by default).
+    #[arg(long, default_value_t = 5000, requires = "people")]
+    pub people_first_seed: u64,
+    /// Seeds to play, each with both profiles.
+    #[arg(long, default_value_t = 6, requires = "people")]
+    pub people_plays: u32,
+    /// Seconds of each play (5 to 600).
+    #[arg(long, default_value_t = 60.0, requires = "people")]
+    pub people_seconds: f64,
+}
+
+/// Scores the people networks as `args` ask, prints the figures, and returns the report's
+/// section.
+pub fn evaluate_people(args: &PeopleArgs) -> anyhow::Result<evaluate::report::Section> {
+    let models = match &args.people_models {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            PeopleModels::from_toml(&path.display().to_string(), &text)?
+        }
+        None => PeopleModels::embedded()?,
+    };
+    let settings = people::PeopleSettings {
+        first_seed: args.people_first_seed,
+        plays: args.people_plays,
+        seconds: args.people_seconds,
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    eprintln!(
+        "perception evaluate: {} plays of {} s from seed {} (both profiles)",
+        2 * settings.plays,
+        settings.seconds,
+        settings.first_seed
+    );
+    let e = people::evaluate(&models, &settings, &|line| {
+        eprintln!("perception evaluate: {line}");
+    })?;
+    print!("{}", people::summary_text(&e));
+    Ok(people::section(&e))
 }

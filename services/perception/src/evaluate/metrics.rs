@@ -35,6 +35,15 @@ impl Confusion {
         }
     }
 
+    /// Adds another matrix's counts (one of another size is not added: the caller made both).
+    pub fn merge(&mut self, other: &Confusion) {
+        if other.classes == self.classes {
+            for (a, b) in self.counts.iter_mut().zip(&other.counts) {
+                *a += b;
+            }
+        }
+    }
+
     /// How many classes.
     pub fn classes(&self) -> usize {
         self.classes

@@ -8,6 +8,7 @@
 //! - [`cnn`]: a small convolutional network on the object's image patches.
 //! - [`metrics`]: confusion matrices, ROC curves and AUC.
 //! - [`report`]: the markdown report, in sections, and the table printed to the terminal.
+//! - [`people`]: the person's gestures, answers and face on plays of the world's child.
 //!
 //! The MLP is the thesis's own (eq 3.1, [`crate::temporal::mlp`]) on the features of the
 //! models file ([`crate::temporal::models`]).
@@ -15,6 +16,7 @@
 pub mod classifiers;
 pub mod cnn;
 pub mod metrics;
+pub mod people;
 pub mod report;
 
 use std::collections::BTreeSet;

@@ -6,8 +6,9 @@ use bica_shm_types::task::Gesture;
 
 use super::PersonSense;
 use super::answers::{Answer, Answers};
-use super::model::PeopleModels;
+use super::model::{GESTURES, PeopleModels};
 use super::training::{CollectError, held_gesture};
+use crate::evaluate::metrics::Confusion;
 use crate::play::{ChildProfile, Play, PlaySettings, scene};
 use crate::thalamus::depth::DepthImage;
 use crate::thalamus::{tracked_person, up_of};
@@ -35,7 +36,7 @@ impl Outcome {
 }
 
 /// A play's scores.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PlayScore {
     /// Each answered request.
     pub outcomes: Vec<Outcome>,
@@ -47,6 +48,25 @@ pub struct PlayScore {
     pub held: usize,
     /// Of those, recognised as that gesture.
     pub held_right: usize,
+    /// Those frames by the truth's gesture (row) and the one seen (column), in
+    /// [`GESTURES`]' order.
+    pub gestures: Confusion,
+    /// Every frame by the truth's face (row: 0 absent, 1 present) and the one seen.
+    pub face: Confusion,
+}
+
+impl Default for PlayScore {
+    fn default() -> Self {
+        Self {
+            outcomes: Vec::new(),
+            frames: 0,
+            face_right: 0,
+            held: 0,
+            held_right: 0,
+            gestures: Confusion::new(GESTURES.len()),
+            face: Confusion::new(2),
+        }
+    }
 }
 
 impl PlayScore {
@@ -57,6 +77,8 @@ impl PlayScore {
         self.face_right += o.face_right;
         self.held += o.held;
         self.held_right += o.held_right;
+        self.gestures.merge(&o.gestures);
+        self.face.merge(&o.face);
     }
 
     /// The share of requests whose answer matched what the child did.
@@ -101,10 +123,17 @@ pub fn score_play(
         let truth = &f.truth.people[0];
         score.frames += 1;
         let face = f.truth.person_count > 0 && truth.face_visible != 0;
-        score.face_right += usize::from(seen.is_some_and(|s| s.face_present) == face);
+        let seen_face = seen.is_some_and(|s| s.face_present);
+        score.face_right += usize::from(seen_face == face);
+        score.face.add(usize::from(face), usize::from(seen_face));
         if let (Some(g), Some(s)) = (held_gesture(f.truth, f.t_s), &seen) {
             score.held += 1;
             score.held_right += usize::from(s.gesture == g);
+            if let (Some(t), Some(p)) =
+                (PeopleModels::class_of(g), PeopleModels::class_of(s.gesture))
+            {
+                score.gestures.add(t, p);
+            }
         }
         if f.truth.person_count > 0
             && truth.answering == f.request.request
