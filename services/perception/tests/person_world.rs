@@ -1,5 +1,5 @@
 //! The person's recognition on the simulated child at play, on seeds the networks were not
-//! trained on (they were on 1000-1019): the child's answers are recognised as what the child
+//! trained on (they were on 1000-1015): the child's answers are recognised as what the child
 //! did (or as time-outs), and the face's presence matches the world's truth frame by frame.
 
 use bica_perception::gestures::model::PeopleModels;
@@ -29,7 +29,8 @@ fn the_childs_answers_and_face_are_seen_on_new_seeds() {
     // three requests a play
     assert_eq!(total.outcomes.len(), 6);
     let right = total.outcomes.iter().filter(|o| o.recognised()).count();
-    assert!(right >= 5, "{right} of 6 answers recognised");
+    // issue 14's 95% of answers: of 6, all
+    assert_eq!(right, 6, "{right} of 6 answers recognised");
     for o in total.outcomes.iter().filter(|o| o.recognised()) {
         // a right answer is the asked gesture with a small error, a wrong one a large error
         if o.answer.correct {
