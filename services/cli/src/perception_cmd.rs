@@ -114,8 +114,9 @@ pub enum PerceptionCommand {
     /// Either --train and --test (a test set made with other seeds, e.g. `bica perception
     /// dataset --first-seed 5000`: scenes never used in training), or --data with a share of
     /// its scenes held out. With --pointing, the pointing sections too (Table 3.2's
-    /// regressions, the person's pointed object on plays of unseen seeds); --pointing alone
-    /// runs only those.
+    /// regressions, the person's pointed object on plays of unseen seeds); with --people, the
+    /// person's gestures, answers and face on plays of the world's child. Either alone runs only
+    /// its sections.
     Evaluate {
         /// The training set (CSV from `bica perception dataset`).
         #[arg(long, value_name = "FILE", requires = "test", conflicts_with = "data")]
@@ -124,7 +125,7 @@ pub enum PerceptionCommand {
         #[arg(long, value_name = "FILE", requires = "train", conflicts_with = "data")]
         test: Option<PathBuf>,
         /// One dataset, split by scene into training and test sets.
-        #[arg(long, value_name = "FILE", required_unless_present_any = ["train", "pointing"])]
+        #[arg(long, value_name = "FILE", required_unless_present_any = ["train", "pointing", "people"])]
         data: Option<PathBuf>,
         /// With --data: the share of its scenes held out for the test (0.05 to 0.9).
         #[arg(long, default_value_t = 0.3)]
@@ -162,6 +163,8 @@ pub enum PerceptionCommand {
         /// Pointing: seconds of each play (5 to 600).
         #[arg(long, default_value_t = 40.0)]
         pointing_seconds: f64,
+        #[command(flatten)]
+        people: crate::perception_people_cmd::PeopleArgs,
     },
     /// Print what the running perception daemon sees, a line per interval: the objects with
     /// their classes, the person's gesture and face, the object pointed at, the latest answer
@@ -281,6 +284,7 @@ pub fn run(command: PerceptionCommand, config: Option<&Path>) -> anyhow::Result<
             pointing_plays,
             pointing_first_seed,
             pointing_seconds,
+            people,
         } => {
             let sets = match (train, test, data) {
                 (Some(train), Some(test), None) => Some(Sets::Two { train, test }),
@@ -289,34 +293,13 @@ pub fn run(command: PerceptionCommand, config: Option<&Path>) -> anyhow::Result<
                     held_out,
                     seed,
                 }),
-                (None, None, None) if pointing => None,
+                (None, None, None) if pointing || people.people => None,
                 _ => anyhow::bail!("give either --train and --test, or --data"),
             };
-            let extra = if pointing {
-                anyhow::ensure!(
-                    (5.0..=600.0).contains(&pointing_seconds),
-                    "--pointing-seconds must be 5 to 600"
-                );
-                if let Some(dir) = report.as_deref() {
-                    prepare_report_dir(dir)?;
-                }
-                crate::perception_pointing_cmd::sections(&evaluate::pointing::PointingSettings {
-                    seed,
-                    plays: pointing_plays,
-                    first_seed: pointing_first_seed,
-                    seconds: pointing_seconds,
-                    ..Default::default()
-                })?
-            } else {
-                Vec::new()
-            };
-            let Some(sets) = sets else {
-                return write_report(
-                    report.as_deref(),
-                    format!("pointing only; seed {seed}"),
-                    extra,
-                );
-            };
+            anyhow::ensure!(
+                !pointing || (5.0..=600.0).contains(&pointing_seconds),
+                "--pointing-seconds must be 5 to 600"
+            );
             let mut ms: Vec<Model> = Vec::new();
             for m in models {
                 let m = Model::from(m);
@@ -324,15 +307,46 @@ pub fn run(command: PerceptionCommand, config: Option<&Path>) -> anyhow::Result<
                     ms.push(m);
                 }
             }
-            compare(
-                &sets,
-                seed,
-                epochs,
-                cnn_epochs,
-                ms,
-                report.as_deref(),
-                extra,
-            )
+            if let Some(dir) = &report {
+                // before the minutes of work: a report that cannot be written is said at once
+                prepare_report_dir(dir)?;
+            }
+            let mut r = report::Report::new("bica perception evaluate", format!("seed {seed}"));
+            if let Some(sets) = &sets {
+                compare(
+                    sets,
+                    seed,
+                    epochs,
+                    cnn_epochs,
+                    ms,
+                    report.as_deref(),
+                    &mut r,
+                )?;
+            }
+            if pointing {
+                let sections = crate::perception_pointing_cmd::sections(
+                    &evaluate::pointing::PointingSettings {
+                        seed,
+                        plays: pointing_plays,
+                        first_seed: pointing_first_seed,
+                        seconds: pointing_seconds,
+                        ..Default::default()
+                    },
+                )?;
+                for section in sections {
+                    r.push(section);
+                }
+            }
+            if people.people {
+                r.push(crate::perception_people_cmd::evaluate_people(&people)?);
+            }
+            if let Some(dir) = &report {
+                let md = dir.join("evaluation.md");
+                bica_os::fs::write_private_atomically(&md, r.to_markdown().as_bytes())
+                    .with_context(|| format!("writing {}", md.display()))?;
+                eprintln!("perception evaluate: report written to {}", md.display());
+            }
+            Ok(())
         }
     }
 }
@@ -356,7 +370,7 @@ fn compare(
     cnn_epochs: usize,
     models: Vec<Model>,
     report_dir: Option<&std::path::Path>,
-    extra: Vec<report::Section>,
+    r: &mut report::Report,
 ) -> anyhow::Result<()> {
     anyhow::ensure!(
         (1..=100_000).contains(&epochs),
@@ -366,10 +380,6 @@ fn compare(
         (1..=10_000).contains(&cnn_epochs),
         "--cnn-epochs must be 1 to 10000"
     );
-    if let Some(dir) = report_dir {
-        // before the minutes of training: a report that cannot be written is said at once
-        prepare_report_dir(dir)?;
-    }
     let (train_set, test_set, how) = match sets {
         Sets::Two { train, test } => (
             read_dataset(train)?,
@@ -453,41 +463,11 @@ fn compare(
         if crate::perception_pictures::confusion(&dir.join("confusion.png"), &e)? {
             pictures.push(("confusion.png", "confusion matrices of the MLP and the CNN"));
         }
-        let mut r = report::Report::new(
-            "bica perception evaluate",
-            format!(
-                "{how}; seed {seed}, MLP {epochs} epochs, CNN {cnn_epochs} epochs. Thesis figures: Table 3.1 (its own data: 122 samples)."
-            ),
+        r.preamble = format!(
+            "{how}; seed {seed}, MLP {epochs} epochs, CNN {cnn_epochs} epochs. Thesis figures: Table 3.1 (its own data: 122 samples)."
         );
         r.push(report::classification_section(&e, &pictures));
-        for section in extra {
-            r.push(section);
-        }
-        let md = dir.join("evaluation.md");
-        bica_os::fs::write_private_atomically(&md, r.to_markdown().as_bytes())
-            .with_context(|| format!("writing {}", md.display()))?;
-        eprintln!("perception evaluate: report written to {}", md.display());
     }
-    Ok(())
-}
-
-/// A report of `sections` alone, into `dir`'s evaluation.md.
-fn write_report(
-    dir: Option<&std::path::Path>,
-    preamble: String,
-    sections: Vec<report::Section>,
-) -> anyhow::Result<()> {
-    let Some(dir) = dir else {
-        return Ok(());
-    };
-    let mut r = report::Report::new("bica perception evaluate", preamble);
-    for section in sections {
-        r.push(section);
-    }
-    let md = dir.join("evaluation.md");
-    bica_os::fs::write_private_atomically(&md, r.to_markdown().as_bytes())
-        .with_context(|| format!("writing {}", md.display()))?;
-    eprintln!("perception evaluate: report written to {}", md.display());
     Ok(())
 }
 

@@ -9,6 +9,7 @@
 //! - [`metrics`]: confusion matrices, ROC curves and AUC.
 //! - [`report`]: the markdown report, in sections, and the table printed to the terminal.
 //! - [`pointing`]: the robot's pointing regressions (Table 3.2) and the person's pointed object.
+//! - [`people`]: the person's gestures, answers and face on plays of the world's child.
 //!
 //! The MLP is the thesis's own (eq 3.1, [`crate::temporal::mlp`]) on the features of the
 //! models file ([`crate::temporal::models`]).
@@ -16,6 +17,7 @@
 pub mod classifiers;
 pub mod cnn;
 pub mod metrics;
+pub mod people;
 pub mod pointing;
 pub mod report;
 
