@@ -76,7 +76,7 @@ fn the_childs_answers_move_the_amygdala_from_pleased_to_sad() {
          [daemons.world]\nargs = [\"--scene\", \"{}\", \"--seed\", \"41\"]\n\
          [daemons.scenario]\nbinary = \"@FIXTURE@\"\nperiod_us = 20000\nafter = [\"perception\"]\n\
          args = [\"--requests\", \"just-imitate:arms-up,show-head,clapping\", \
-         \"--timeout-ms\", \"9000\", \"--gap-ms\", \"1500\"]\n",
+         \"--timeout-ms\", \"9000\", \"--gap-ms\", \"2500\"]\n",
         scene_file.display()
     );
     let sys = System::new("perception", &config);

@@ -3,8 +3,12 @@
 //! the request, or the request's time-out.
 //!
 //! - **Onset**: a gesture other than idle or distracted recognised with a probability of at
-//!   least [`MIN_PROBABILITY`] in `hold_frames` frames in a row; its onset is the run's first frame, and the response time runs from the request to it
-//!   (0 if the person was already making it).
+//!   least [`MIN_PROBABILITY`] in `hold_frames` frames in a row; its onset is the run's first
+//!   frame, and the response time runs from the request to it.
+//! - **Begun after the request**: a gesture the person was already making in the frame before
+//!   the request came (still holding the last answer, say) answers nothing until it has ended;
+//!   the same gesture made again afterwards counts. A gesture first seen in the request's own
+//!   frame counts from there, with a response time of 0.
 //! - **Error**: how far the answer is from what was asked: 100 times one minus the asked
 //!   gesture's mean probability over the run (0 for a clear right answer, 100 for a clear wrong
 //!   one), the amygdala's `e` (eq 4.2 reads it as larger-is-worse; its valence is 0 at e = 18).
@@ -71,6 +75,10 @@ pub struct Answers {
     answered: bool,
     run: Option<Run>,
     count: u32,
+    /// The gesture made in the previous frame, and the one carried over into the standing
+    /// request from before it (which answers nothing until it ends).
+    last: Option<Gesture>,
+    carried: Option<Gesture>,
 }
 
 impl Answers {
@@ -82,6 +90,8 @@ impl Answers {
             answered: false,
             run: None,
             count: 0,
+            last: None,
+            carried: None,
         }
     }
 
@@ -99,10 +109,16 @@ impl Answers {
         request: &TaskRequest,
         seen: Option<&PersonSeen>,
     ) -> Option<Answer> {
+        let made = seen.filter(|s| {
+            s.probability >= MIN_PROBABILITY
+                && !matches!(s.gesture, Gesture::Idle | Gesture::Distracted)
+        });
+        let before = std::mem::replace(&mut self.last, made.map(|s| s.gesture));
         if request.request == 0 {
             return None;
         }
         if self.asked.is_none_or(|a| a.number != request.request) {
+            self.carried = before;
             self.asked = Gesture::from_id(request.gesture).map(|gesture| Asked {
                 number: request.request,
                 gesture,
@@ -116,10 +132,10 @@ impl Answers {
         if self.answered {
             return None;
         }
-        let made = seen.filter(|s| {
-            s.probability >= MIN_PROBABILITY
-                && !matches!(s.gesture, Gesture::Idle | Gesture::Distracted)
-        });
+        if self.carried.is_some() && self.last != self.carried {
+            self.carried = None;
+        }
+        let made = made.filter(|s| Some(s.gesture) != self.carried);
         match made {
             Some(s) => {
                 let p = PeopleModels::class_of(asked.gesture).map_or(0.0, |c| s.posterior[c]);
@@ -280,6 +296,35 @@ mod tests {
         assert_eq!((got.number, got.request, got.correct), (2, 2, true));
         assert_eq!(got.response_time_s, 0.0);
         assert_eq!(a.count(), 2);
+    }
+
+    #[test]
+    fn a_gesture_still_held_from_before_the_request_answers_nothing_until_made_anew() {
+        let mut a = Answers::new(2);
+        let up = seen(Gesture::ArmsUp, 1.0);
+        // arms up answered request 1 and are still up when request 2 comes
+        let r1 = request(1, Gesture::ArmsUp, 0);
+        assert_eq!(a.observe(100 * MS, &r1, Some(&up)), None);
+        assert!(a.observe(133 * MS, &r1, Some(&up)).is_some());
+        let r2 = request(2, Gesture::ShowHead, 1000);
+        for k in 0..10 {
+            assert_eq!(a.observe((1000 + 33 * k) * MS, &r2, Some(&up)), None);
+        }
+        // the arms come down, then go up again: that is an answer, a wrong one
+        assert_eq!(
+            a.observe(1400 * MS, &r2, Some(&seen(Gesture::Idle, 1.0))),
+            None
+        );
+        assert_eq!(a.observe(1433 * MS, &r2, Some(&up)), None);
+        let got = a.observe(1466 * MS, &r2, Some(&up)).unwrap();
+        assert_eq!((got.request, got.gesture), (2, Some(Gesture::ArmsUp)));
+        assert!(!got.correct);
+        assert!((got.response_time_s - 0.433).abs() < 1e-3);
+        // another gesture right away is not carried: it counts at once
+        let r3 = request(3, Gesture::Clapping, 2000);
+        let clap = seen(Gesture::Clapping, 1.0);
+        assert_eq!(a.observe(2000 * MS, &r3, Some(&clap)), None);
+        assert!(a.observe(2033 * MS, &r3, Some(&clap)).unwrap().correct);
     }
 
     #[test]
