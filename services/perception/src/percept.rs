@@ -14,8 +14,8 @@ use crate::gestures::answers::{Answer, Answers};
 pub use crate::gestures::scoring::HOLD_FRAMES;
 use crate::pipeline::Sight;
 
-/// The shortest response time a frame reports, s: one Kinect frame. A gesture already under
-/// way when its request came answers with a response time of 0, where eq 4.1 (arousal from
+/// The shortest response time a frame reports, s: one Kinect frame. A gesture first seen in
+/// its request's own frame answers with a response time of 0, where eq 4.1 (arousal from
 /// 1 / t) is undefined and the limbic daemon refuses the event; a frame is the finest time
 /// perception can tell apart.
 pub const MIN_RESPONSE_S: f32 = 1.0 / 30.0;
@@ -278,7 +278,7 @@ mod tests {
     }
 
     #[test]
-    fn a_gesture_made_before_its_request_reports_one_frame_not_zero() {
+    fn a_gesture_seen_in_its_requests_own_frame_reports_one_frame_not_zero() {
         let mut a = Answering::new(2, 10);
         let r = request(1, Gesture::ArmsUp, 1000);
         let up = sight(Some(person(Gesture::ArmsUp, 0.9, true)));
