@@ -64,6 +64,26 @@ pub struct LimbicArgs {
     pub json: bool,
 }
 
+impl LimbicArgs {
+    /// The limbic loop as the beside-harnesses (`bench world`, `bench perception`) run it:
+    /// on `cpu`, no load process, no wake-up latency request, answers every 400 ms.
+    pub(crate) fn beside(seconds: f64, priority: u8, cpu: usize, out: PathBuf, json: bool) -> Self {
+        Self {
+            seconds,
+            priority,
+            cpu: Some(cpu),
+            burn_percent: 0,
+            params: None,
+            answer_every_ms: 400,
+            wake_latency_us: None,
+            no_wake_latency: true,
+            loop_cpu_only: false,
+            out,
+            json,
+        }
+    }
+}
+
 /// The tick's execution-time budget at p99 (issue 4), drawn on the plot.
 pub const EXEC_BUDGET_US: f64 = 250.0;
 

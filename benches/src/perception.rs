@@ -218,19 +218,13 @@ pub fn run(
         "--perception-priority must be within 1..=99, got {}",
         args.perception_priority
     );
-    let limbic_args = LimbicArgs {
-        seconds: args.seconds,
-        priority: args.priority,
-        cpu: Some(cpu),
-        burn_percent: 0,
-        params: None,
-        answer_every_ms: 400,
-        wake_latency_us: None,
-        no_wake_latency: true,
-        loop_cpu_only: false,
-        out: args.out.clone(),
-        json: args.json,
-    };
+    let limbic_args = LimbicArgs::beside(
+        args.seconds,
+        args.priority,
+        cpu,
+        args.out.clone(),
+        args.json,
+    );
     let loop_cfg = loop_config(config_file, &limbic_args, cpu)?;
     let frames = render(args.frames, args.seed, args.json)?;
     let mut outcome = RtOutcome::default();

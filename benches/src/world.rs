@@ -108,19 +108,13 @@ pub fn run(config_file: Option<&std::path::Path>, args: &WorldArgs) -> anyhow::R
         "--segments must be an even number, at least 2, got {}",
         args.segments
     );
-    let limbic_args = LimbicArgs {
-        seconds: args.seconds,
-        priority: args.priority,
-        cpu: Some(cpu),
-        burn_percent: 0,
-        params: None,
-        answer_every_ms: 400,
-        wake_latency_us: None,
-        no_wake_latency: true,
-        loop_cpu_only: false,
-        out: args.out.clone(),
-        json: args.json,
-    };
+    let limbic_args = LimbicArgs::beside(
+        args.seconds,
+        args.priority,
+        cpu,
+        args.out.clone(),
+        args.json,
+    );
     let loop_cfg = loop_config(config_file, &limbic_args, cpu)?;
     let mut outcome = bica_rt_config::RtOutcome::default();
     bica_rt_config::lock_memory(&loop_cfg, &mut outcome);

@@ -59,24 +59,28 @@ fn answer_text(p: &PerceptFrame) -> String {
     )
 }
 
+/// The person now: "clapping (0.63), face shown", or that no one is tracked.
+fn person_text(p: &PerceptFrame) -> String {
+    if p.gesture == NONE {
+        return "no one tracked".to_owned();
+    }
+    let face = if p.face_present == 1 {
+        "shown"
+    } else {
+        "hidden"
+    };
+    format!(
+        "{} ({:.2}), face {face}",
+        gesture(p.gesture),
+        p.gesture_probability
+    )
+}
+
 /// One line of a percept.
 pub fn line(p: &PerceptFrame) -> String {
     let n = (p.object_count as usize).min(p.objects.len());
     let objects: Vec<String> = p.objects[..n].iter().map(object_label).collect();
-    let person = if p.gesture == NONE {
-        "no one tracked".to_owned()
-    } else {
-        format!(
-            "{} ({:.2}), face {}",
-            gesture(p.gesture),
-            p.gesture_probability,
-            if p.face_present == 1 {
-                "shown"
-            } else {
-                "hidden"
-            }
-        )
-    };
+    let person = person_text(p);
     let pointed = if p.attention_object == NONE {
         String::new()
     } else {
@@ -152,19 +156,9 @@ pub fn annotate(frame: &KinectFrame, p: &PerceptFrame) -> anyhow::Result<Vec<u8>
             BLACK.mix(0.6).filled(),
         ))
         .map_err(err)?;
-        let person = if p.gesture == NONE {
-            "no one tracked".to_owned()
-        } else {
-            format!(
-                "gesture {} ({:.2}), face {}",
-                gesture(p.gesture),
-                p.gesture_probability,
-                if p.face_present == 1 {
-                    "shown"
-                } else {
-                    "hidden"
-                }
-            )
+        let person = match p.gesture {
+            NONE => person_text(p),
+            _ => format!("gesture {}", person_text(p)),
         };
         root.draw(&Text::new(person, (6, top + 4), white.clone()))
             .map_err(err)?;
