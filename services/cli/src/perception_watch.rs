@@ -102,16 +102,7 @@ pub fn annotate(frame: &KinectFrame, p: &PerceptFrame) -> anyhow::Result<Vec<u8>
     let mut rgb = frame.rgb.to_vec();
     let mut hand = None;
     if let Some(s) = frame.tracked_skeletons().first() {
-        let joints: Vec<(glam::Vec2, u32)> = s
-            .joints
-            .iter()
-            .map(|j| {
-                let px = bica_hw::camera::RGB
-                    .project(glam::Vec3::from_array(j.position))
-                    .unwrap_or(glam::Vec2::splat(-1.0));
-                (px, j.state)
-            })
-            .collect();
+        let joints = pictures::joint_pixels(s);
         pictures::draw_skeleton(&mut rgb, w, h, &joints);
         // the pointing ray starts at the hand nearer the pointed object
         if let Some(o) = p.objects.get(p.attention_object as usize) {

@@ -107,16 +107,7 @@ fn render(options: Options, at: f64, ask: Option<&str>, out: &Path) -> anyhow::R
     pictures::write_depth_png(&depth, &frame.depth, w, h)?;
     let mut overlay = frame.rgb.to_vec();
     for s in frame.tracked_skeletons() {
-        let joints: Vec<(glam::Vec2, u32)> = s
-            .joints
-            .iter()
-            .map(|j| {
-                let px = bica_hw::camera::RGB
-                    .project(glam::Vec3::from_array(j.position))
-                    .unwrap_or(glam::Vec2::splat(-1.0));
-                (px, j.state)
-            })
-            .collect();
+        let joints = pictures::joint_pixels(s);
         pictures::draw_skeleton(&mut overlay, w, h, &joints);
     }
     let skeleton = out.join("skeleton.png");

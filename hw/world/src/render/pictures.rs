@@ -189,6 +189,20 @@ pub const BONES: [(JointId, JointId); 19] = {
 const GREEN: [u8; 3] = [40, 230, 40];
 const YELLOW: [u8; 3] = [245, 220, 20];
 
+/// A skeleton's joints in the colour image's pixels, with their tracking states, as
+/// [`draw_skeleton`] takes them; a joint the camera cannot project is at (-1, -1), off the image.
+pub fn joint_pixels(s: &bica_shm_types::kinect::Skeleton) -> Vec<(Vec2, u32)> {
+    s.joints
+        .iter()
+        .map(|j| {
+            let px = camera::RGB
+                .project(glam::Vec3::from_array(j.position))
+                .unwrap_or(Vec2::splat(-1.0));
+            (px, j.state)
+        })
+        .collect()
+}
+
 /// Draws a skeleton over an RGB image: `joints_px` are the 20 joints in [`JointId`] order, in
 /// pixels, with their tracking states. Bones between two tracked joints are green, bones with
 /// an inferred end yellow; bones with an untracked end, and untracked joints, are not drawn.
