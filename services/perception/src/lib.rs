@@ -15,7 +15,8 @@
 //! - [`attention`] (3.3.3): the pointing error (eq 3.3) and the windowed performance (eq 3.4).
 //! - [`gestures`] (4.2.1, 4.3.2): the person's gesture, their face's presence, their answers to
 //!   the games' requests.
-//! - [`pipeline`]: one frame through all of the above, allocation-free.
+//! - [`pipeline`]: one frame through all of the above, allocation-free; the colour stages work
+//!   in the table's [`region`] of the image only.
 //! - [`percept`]: a frame's sight and the partner's answers as the `PerceptFrame`.
 //! - [`daemon`]: the `bica-perception` daemon's task around all of it.
 //! - [`dataset`]: labelled objects from the simulated world, for the temporal lobe's models.
@@ -33,6 +34,7 @@ pub mod parietal;
 pub mod percept;
 pub mod pipeline;
 pub mod play;
+pub mod region;
 pub mod robot_pointing;
 pub mod temporal;
 pub mod thalamus;

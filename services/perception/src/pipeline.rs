@@ -96,8 +96,7 @@ impl Pipeline {
         if frame.flags & need != need {
             return Err(BadFrame::NoImages(frame.flags));
         }
-        // the frame's arrays are this camera's size by type, so these cannot fail
-        let _ = self.hsv.convert(&frame.rgb);
+        // the frame's arrays are this camera's size by type, so this cannot fail
         let _ = self.depth.convert(&frame.depth);
         let mut sight = Sight {
             table: self.finder.find(&self.depth, Vec3::from_array(frame.accel)),
@@ -112,6 +111,10 @@ impl Pipeline {
         let Ok(table) = sight.table else {
             return Ok(sight);
         };
+        // the colour map only where objects can be, which the region fits by construction
+        let _ = self
+            .hsv
+            .convert_within(&frame.rgb, self.cortex.region(&table));
         let objects = self.cortex.see(&frame.rgb, &self.hsv, &self.depth, &table);
         for (slot, o) in sight.objects.iter_mut().zip(objects) {
             let (colour, shape, confidence) = self.models.recognise(o);

@@ -5,6 +5,8 @@
 //! 90 cyan, 120 blue, 150 magenta); saturation and value are 0..=255. A grey pixel (saturation 0)
 //! has hue 0. The thresholds of the visual cortex read these planes.
 
+use crate::region::Region;
+
 /// Hue steps in a full turn: a hue of `HUE_STEPS` would be 360 degrees.
 pub const HUE_STEPS: u16 = 180;
 
@@ -60,30 +62,45 @@ const HUE_RECIP: [u64; 256] = reciprocals(HUE_SHIFT, 2);
 pub fn rgb_to_hsv_fast(r: u8, g: u8, b: u8) -> [u8; 3] {
     let max = r.max(g).max(b);
     let min = r.min(g).min(b);
+    // no branch for a grey pixel: with no spread both numerators below are 0 (the saturation's
+    // rounds down to 0), and each reciprocal of 0 is 0; branches on the pixel mispredict on a
+    // natural image, and the selects below compile to conditional moves
     let delta = u32::from(max - min);
-    if delta == 0 {
-        return [0, 0, max];
-    }
     let m = u32::from(max);
     let s = (u64::from(delta * 255 + m / 2) * SAT_RECIP[m as usize]) >> SAT_SHIFT;
     let (ri, gi, bi) = (i32::from(r), i32::from(g), i32::from(b));
-    let (base, num) = if max == r {
-        (0, gi - bi)
-    } else if max == g {
-        (60, bi - ri)
+    let (is_r, is_g) = (max == r, max == g);
+    let base = if is_r {
+        0
+    } else if is_g {
+        60
     } else {
-        (120, ri - gi)
+        120
+    };
+    let num = if is_r {
+        gi - bi
+    } else if is_g {
+        bi - ri
+    } else {
+        ri - gi
     };
     let d = delta as i32;
     // as in rgb_to_hsv, plus 180 steps (360 d) so the numerator is never negative
     let n = (base * 2 * d + num * 60 + d + 360 * d) as u64;
     let h = ((n * HUE_RECIP[delta as usize]) >> HUE_SHIFT) as u32;
-    let h = if h >= u32::from(HUE_STEPS) {
-        h - u32::from(HUE_STEPS)
-    } else {
-        h
-    };
+    let h = h - u32::from(h >= u32::from(HUE_STEPS)) * u32::from(HUE_STEPS);
     [h as u8, s as u8, max]
+}
+
+/// Why an image was not converted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum HsvError {
+    /// The colour buffer's length, not the map's pixels x 3.
+    #[error("a colour image of {0} bytes, not the map's size x 3")]
+    Size(usize),
+    /// A region reaching outside the image.
+    #[error("the region {0:?} reaches outside the image")]
+    Region(Region),
 }
 
 /// The colour map of one image: three planes of `width * height` bytes.
@@ -116,18 +133,34 @@ impl HsvImage {
     /// Converts `rgb` (packed R, G, B bytes, row-major, this map's size), allocating nothing.
     ///
     /// # Errors
-    /// The buffer's length when it is not `width * height * 3` bytes.
-    pub fn convert(&mut self, rgb: &[u8]) -> Result<(), usize> {
+    /// [`HsvError::Size`] when the buffer is not `width * height * 3` bytes.
+    pub fn convert(&mut self, rgb: &[u8]) -> Result<(), HsvError> {
+        self.convert_within(rgb, Region::whole(self.width, self.height))
+    }
+
+    /// [`HsvImage::convert`] of the pixels in `region` only (the rest keep what they held): the
+    /// pipeline converts the table's part of the frame, where objects are looked for.
+    ///
+    /// # Errors
+    /// As [`HsvImage::convert`], and [`HsvError::Region`] for a region outside the image.
+    pub fn convert_within(&mut self, rgb: &[u8], region: Region) -> Result<(), HsvError> {
+        let w = self.width;
         if rgb.len() != self.hue.len() * 3 {
-            return Err(rgb.len());
+            return Err(HsvError::Size(rgb.len()));
         }
-        let planes = self
-            .hue
-            .iter_mut()
-            .zip(self.saturation.iter_mut())
-            .zip(self.value.iter_mut());
-        for (((h, s), v), px) in planes.zip(rgb.chunks_exact(3)) {
-            [*h, *s, *v] = rgb_to_hsv_fast(px[0], px[1], px[2]);
+        if !region.fits(w, self.height) {
+            return Err(HsvError::Region(region));
+        }
+        let (x0, x1) = region.x;
+        for v in region.y.0..region.y.1 {
+            let (a, b) = (v * w + x0, v * w + x1);
+            let planes = self.hue[a..b]
+                .iter_mut()
+                .zip(&mut self.saturation[a..b])
+                .zip(&mut self.value[a..b]);
+            for (((h, s), v), px) in planes.zip(rgb[a * 3..b * 3].chunks_exact(3)) {
+                [*h, *s, *v] = rgb_to_hsv_fast(px[0], px[1], px[2]);
+            }
         }
         Ok(())
     }
@@ -213,7 +246,31 @@ mod tests {
         map.convert(&[0, 0, 255, 255, 255, 0]).unwrap();
         assert_eq!(map.at(0, 0), [120, 255, 255]);
         assert_eq!(map.at(1, 0), [30, 255, 255]);
-        assert_eq!(map.convert(&[0; 5]), Err(5));
+        assert_eq!(map.convert(&[0; 5]), Err(HsvError::Size(5)));
+    }
+
+    #[test]
+    fn a_region_converts_its_pixels_only() {
+        let mut map = HsvImage::new(3, 2);
+        // blue everywhere; only the middle column of the lower row is converted
+        let rgb = [0, 0, 255].repeat(6);
+        let r = Region {
+            x: (1, 2),
+            y: (1, 2),
+        };
+        map.convert_within(&rgb, r).unwrap();
+        for (u, v) in [(0, 0), (1, 0), (2, 0), (0, 1), (2, 1)] {
+            assert_eq!(map.at(u, v), [0, 0, 0], "({u}, {v}) is left as it was");
+        }
+        assert_eq!(map.at(1, 1), [120, 255, 255]);
+        let outside = Region {
+            x: (2, 4),
+            y: (0, 1),
+        };
+        assert_eq!(
+            map.convert_within(&rgb, outside),
+            Err(HsvError::Region(outside))
+        );
     }
 
     #[test]

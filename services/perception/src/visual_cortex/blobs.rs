@@ -6,6 +6,7 @@
 //! (a mask of n pixels has at most n/2 + 1 provisional labels with 8-connectivity).
 
 use super::mask::Mask;
+use crate::region::Region;
 
 /// Label of a clear pixel.
 pub const UNLABELLED: u32 = 0;
@@ -56,6 +57,8 @@ pub struct Blobs {
     /// Per provisional root: its final label.
     remap: Vec<u32>,
     blobs: Vec<Blob>,
+    /// Where the last call labelled (labels elsewhere are all clear).
+    last: Region,
 }
 
 impl Blobs {
@@ -69,6 +72,7 @@ impl Blobs {
             parent: Vec::with_capacity(most),
             remap: Vec::with_capacity(most),
             blobs: Vec::with_capacity(most),
+            last: Region::whole(0, 0),
         }
     }
 
@@ -109,55 +113,83 @@ impl Blobs {
     /// # Panics
     /// If `mask` is not the size these buffers were made for (a programming error).
     pub fn label_by(&mut self, mask: &Mask, joined: impl Fn(usize, usize) -> bool) {
+        let whole = Region::whole(mask.width, mask.height);
+        self.label_by_within(mask, whole, joined);
+    }
+
+    /// [`Blobs::label_by`] of a mask whose set pixels all lie in `region`, working there only:
+    /// the same labels and blobs (labels run in the same raster order, and a neighbour outside
+    /// the region is clear). Labels left from the last call outside `region` are cleared, so
+    /// [`Blobs::labels`] is the whole image's. A region reaching outside the image is clipped.
+    ///
+    /// # Panics
+    /// As [`Blobs::label_by`].
+    pub fn label_by_within(
+        &mut self,
+        mask: &Mask,
+        region: Region,
+        joined: impl Fn(usize, usize) -> bool,
+    ) {
         let w = self.width;
         assert_eq!(mask.bits.len(), self.labels.len(), "the mask's size");
+        let h = self.labels.len() / w.max(1);
+        let r = Region {
+            x: (region.x.0.min(w), region.x.1.min(w)),
+            y: (region.y.0.min(h), region.y.1.min(h)),
+        };
+        let (x0, x1) = r.x;
+        for y in self.last.y.0..self.last.y.1 {
+            self.labels[y * w + self.last.x.0..y * w + self.last.x.1].fill(UNLABELLED);
+        }
+        self.last = r;
         self.parent.clear();
         self.parent.push(UNLABELLED);
-        for i in 0..mask.bits.len() {
-            if mask.bits[i] == 0 {
-                self.labels[i] = UNLABELLED;
-                continue;
-            }
-            let (x, y) = (i % w, i / w);
-            // the neighbours already visited: left, and the three above
-            let mut found = UNLABELLED;
-            let mut take = |j: usize, l: u32, parent: &mut Vec<u32>| {
-                if l != UNLABELLED && joined(j, i) {
-                    found = if found == UNLABELLED {
-                        Self::root(parent, l)
-                    } else {
-                        Self::union(parent, found, l)
-                    };
+        for y in r.y.0..r.y.1 {
+            for x in x0..x1 {
+                let i = y * w + x;
+                if mask.bits[i] == 0 {
+                    self.labels[i] = UNLABELLED;
+                    continue;
                 }
-            };
-            if x > 0 {
-                take(i - 1, self.labels[i - 1], &mut self.parent);
-            }
-            if y > 0 {
-                let above = i - w;
-                if x > 0 {
-                    take(above - 1, self.labels[above - 1], &mut self.parent);
+                let mut found = UNLABELLED;
+                let mut take = |j: usize, l: u32, parent: &mut Vec<u32>| {
+                    if l != UNLABELLED && joined(j, i) {
+                        found = if found == UNLABELLED {
+                            Self::root(parent, l)
+                        } else {
+                            Self::union(parent, found, l)
+                        };
+                    }
+                };
+                if x > x0 {
+                    take(i - 1, self.labels[i - 1], &mut self.parent);
                 }
-                take(above, self.labels[above], &mut self.parent);
-                if x + 1 < w {
-                    take(above + 1, self.labels[above + 1], &mut self.parent);
+                if y > r.y.0 {
+                    let above = i - w;
+                    if x > x0 {
+                        take(above - 1, self.labels[above - 1], &mut self.parent);
+                    }
+                    take(above, self.labels[above], &mut self.parent);
+                    if x + 1 < x1 {
+                        take(above + 1, self.labels[above + 1], &mut self.parent);
+                    }
                 }
+                self.labels[i] = if found == UNLABELLED {
+                    let l = self.parent.len() as u32;
+                    self.parent.push(l);
+                    l
+                } else {
+                    found
+                };
             }
-            self.labels[i] = if found == UNLABELLED {
-                let l = self.parent.len() as u32;
-                self.parent.push(l);
-                l
-            } else {
-                found
-            };
         }
         // final labels in order of the roots (first pixels), and each blob's figures
         self.remap.clear();
         self.remap.resize(self.parent.len(), UNLABELLED);
         self.blobs.clear();
         for l in 1..self.parent.len() as u32 {
-            let r = Self::root(&mut self.parent, l);
-            if r == l {
+            let root = Self::root(&mut self.parent, l);
+            if root == l {
                 let label = self.blobs.len() as u32 + 1;
                 self.remap[l as usize] = label;
                 self.blobs.push(Blob {
@@ -169,18 +201,21 @@ impl Blobs {
                 });
             }
         }
-        for (i, l) in self.labels.iter_mut().enumerate() {
-            if *l == UNLABELLED {
-                continue;
+        for y in r.y.0..r.y.1 {
+            for x in x0..x1 {
+                let l = &mut self.labels[y * w + x];
+                if *l == UNLABELLED {
+                    continue;
+                }
+                let root = Self::root(&mut self.parent, *l);
+                *l = self.remap[root as usize];
+                let b = &mut self.blobs[*l as usize - 1];
+                let (x, y) = (x as u32, y as u32);
+                b.area += 1;
+                b.x = (b.x.0.min(x), b.x.1.max(x));
+                b.y = (b.y.0.min(y), b.y.1.max(y));
+                b.sum = (b.sum.0 + u64::from(x), b.sum.1 + u64::from(y));
             }
-            let r = Self::root(&mut self.parent, *l);
-            *l = self.remap[r as usize];
-            let b = &mut self.blobs[*l as usize - 1];
-            let (x, y) = ((i % w) as u32, (i / w) as u32);
-            b.area += 1;
-            b.x = (b.x.0.min(x), b.x.1.max(x));
-            b.y = (b.y.0.min(y), b.y.1.max(y));
-            b.sum = (b.sum.0 + u64::from(x), b.sum.1 + u64::from(y));
         }
     }
 }
@@ -290,5 +325,33 @@ mod tests {
         b.label(&full);
         assert_eq!(b.blobs().len(), 1);
         assert_eq!(b.blobs()[0].area, 20);
+    }
+
+    #[test]
+    fn labelling_within_a_region_equals_labelling_the_whole() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(21);
+        let (w, h) = (50, 40);
+        // one labeller across all rounds, so each round starts from the last one's labels
+        let mut within = Blobs::new(w, h);
+        for round in 0..12 {
+            let (x0, y0) = (rng.random_range(0..w), rng.random_range(0..h));
+            let r = Region {
+                x: (x0, rng.random_range(x0..=w)),
+                y: (y0, rng.random_range(y0..=h)),
+            };
+            let mut m = Mask::new(w, h);
+            for y in r.y.0..r.y.1 {
+                for x in r.x.0..r.x.1 {
+                    m.bits[y * w + x] = u8::from(rng.random_bool(0.5));
+                }
+            }
+            let mut whole = Blobs::new(w, h);
+            // a depth-like rule too: pixels join only within the same tenth of the columns
+            let rule = |a: usize, b: usize| (a % w) / 5 == (b % w) / 5;
+            whole.label_by(&m, rule);
+            within.label_by_within(&m, r, rule);
+            assert_eq!(within.labels, whole.labels, "round {round}, {r:?}");
+            assert_eq!(within.blobs(), whole.blobs(), "round {round}");
+        }
     }
 }

@@ -6,6 +6,8 @@
 //! outside the image count as clear. Each pass is separable (a row pass and a column pass) and
 //! works in buffers sized at start.
 
+use crate::region::Region;
+
 /// A binary image and the scratch its clean-up needs.
 pub struct Mask {
     /// Width in pixels.
@@ -36,54 +38,68 @@ impl Mask {
     /// An erosion then a dilation by a 3x3 square: a pixel stays set only where some 3x3 square
     /// of set pixels covers it.
     pub fn open(&mut self) {
-        self.pass(Op::Min);
-        self.pass(Op::Max);
+        self.open_within(Region::whole(self.width, self.height));
     }
 
-    /// One 3x3 pass: rows into the scratch, then columns back.
-    fn pass(&mut self, op: Op) {
-        let (w, h) = (self.width, self.height);
-        if w == 0 || h == 0 {
+    /// [`Mask::open`] of a mask whose set pixels all lie in `region`, working there only (the
+    /// same result: what lies outside counts as clear either way, and the opening never sets a
+    /// pixel that was clear). A region reaching outside the image is clipped to it.
+    pub fn open_within(&mut self, region: Region) {
+        let r = Region {
+            x: (region.x.0.min(self.width), region.x.1.min(self.width)),
+            y: (region.y.0.min(self.height), region.y.1.min(self.height)),
+        };
+        if r.is_empty() {
             return;
         }
-        let f = op.f();
-        for (src, dst) in self
-            .bits
-            .chunks_exact(w)
-            .zip(self.scratch.chunks_exact_mut(w))
-        {
-            for x in 0..w {
-                let l = if x > 0 { src[x - 1] } else { 0 };
-                let r = if x + 1 < w { src[x + 1] } else { 0 };
-                dst[x] = f(f(l, src[x]), r);
-            }
-        }
-        for y in 0..h {
-            let row = y * w;
-            for x in 0..w {
-                let up = if y > 0 { self.scratch[row - w + x] } else { 0 };
-                let down = if y + 1 < h {
-                    self.scratch[row + w + x]
-                } else {
-                    0
-                };
-                self.bits[row + x] = f(f(up, self.scratch[row + x]), down);
-            }
-        }
+        self.pass(r, u8::min);
+        self.pass(r, u8::max);
     }
-}
 
-#[derive(Clone, Copy)]
-enum Op {
-    Min,
-    Max,
-}
-
-impl Op {
-    fn f(self) -> fn(u8, u8) -> u8 {
-        match self {
-            Op::Min => |a, b| a.min(b),
-            Op::Max => |a, b| a.max(b),
+    /// One separable 3x3 pass of `f` (min erodes, max dilates) over `r`, outside it clear;
+    /// generic so that `f` inlines. Each step is a whole-row slice operation without bounds
+    /// checks inside, which the compiler vectorises.
+    fn pass(&mut self, r: Region, f: impl Fn(u8, u8) -> u8 + Copy) {
+        let w = self.width;
+        let (x0, x1) = r.x;
+        let n = x1 - x0;
+        for y in r.y.0..r.y.1 {
+            let src = &self.bits[y * w + x0..y * w + x1];
+            let dst = &mut self.scratch[y * w + x0..y * w + x1];
+            if n == 1 {
+                dst[0] = f(0, src[0]);
+                continue;
+            }
+            dst[0] = f(f(0, src[0]), src[1]);
+            dst[n - 1] = f(f(src[n - 2], src[n - 1]), 0);
+            let inner = dst[1..n - 1].iter_mut();
+            for (((d, &l), &c), &r) in inner.zip(&src[..n - 2]).zip(&src[1..]).zip(&src[2..]) {
+                *d = f(f(l, c), r);
+            }
+        }
+        let s = &self.scratch;
+        let row = |y: usize| &s[y * w + x0..y * w + x1];
+        for y in r.y.0..r.y.1 {
+            let out = &mut self.bits[y * w + x0..y * w + x1];
+            let up = (y > r.y.0).then(|| row(y - 1));
+            let down = (y + 1 < r.y.1).then(|| row(y + 1));
+            match (up, down) {
+                (Some(up), Some(down)) => {
+                    for (((o, &a), &c), &b) in out.iter_mut().zip(up).zip(row(y)).zip(down) {
+                        *o = f(f(a, c), b);
+                    }
+                }
+                (Some(one), None) | (None, Some(one)) => {
+                    for ((o, &a), &c) in out.iter_mut().zip(one).zip(row(y)) {
+                        *o = f(f(a, c), 0);
+                    }
+                }
+                (None, None) => {
+                    for (o, &c) in out.iter_mut().zip(row(y)) {
+                        *o = f(c, 0);
+                    }
+                }
+            }
         }
     }
 }
@@ -166,5 +182,58 @@ mod tests {
             }
         }
         assert!(m.count() > 100, "the test keeps blobs: {}", m.count());
+    }
+
+    #[test]
+    fn opening_within_a_region_equals_opening_the_whole() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let (w, h) = (40, 30);
+        // regions touching the image's edges, one pixel wide or high, and inside it
+        for r in [
+            Region {
+                x: (0, 40),
+                y: (0, 30),
+            },
+            Region {
+                x: (0, 17),
+                y: (9, 30),
+            },
+            Region {
+                x: (5, 6),
+                y: (3, 25),
+            },
+            Region {
+                x: (3, 35),
+                y: (12, 13),
+            },
+            Region {
+                x: (7, 31),
+                y: (4, 22),
+            },
+        ] {
+            let mut m = Mask::new(w, h);
+            for y in r.y.0..r.y.1 {
+                for x in r.x.0..r.x.1 {
+                    m.bits[y * w + x] = u8::from(rng.random_range(0..10) < 7);
+                }
+            }
+            let mut whole = Mask::new(w, h);
+            whole.bits.copy_from_slice(&m.bits);
+            whole.open();
+            m.open_within(r);
+            assert_eq!(rows(&m), rows(&whole), "{r:?}");
+        }
+        // a region past the image is clipped; an empty one changes nothing
+        let mut m = from_rows(&["...", "###", "###", "###"]);
+        m.open_within(Region {
+            x: (0, 9),
+            y: (1, 9),
+        });
+        assert_eq!(rows(&m), ["...", "###", "###", "###"]);
+        m.open_within(Region {
+            x: (2, 2),
+            y: (0, 3),
+        });
+        assert_eq!(m.count(), 9);
     }
 }

@@ -31,6 +31,7 @@ pub mod table;
 use bica_hw::camera::Intrinsics;
 use glam::{Vec2, Vec3};
 
+use crate::region::Region;
 use crate::thalamus::depth::DepthImage;
 use crate::thalamus::hsv::HsvImage;
 use blobs::Blobs;
@@ -151,8 +152,16 @@ impl VisualCortex {
         &self.objects
     }
 
+    /// The part of the image where objects on `table` can be: what [`VisualCortex::see`]
+    /// looks at, and so all of the colour map it needs.
+    pub fn region(&self, table: &Table) -> Region {
+        let s = self.settings;
+        table.image_region(&self.intrinsics, s.margin_m, s.max_above_m)
+    }
+
     /// Finds the objects on `table` in one frame: its colour image (`rgb`, packed bytes), the
-    /// colour map and the depth made from it.
+    /// colour map (converted at least in [`VisualCortex::region`]) and the depth made from it.
+    /// It works in that region only.
     ///
     /// # Panics
     /// If the images are not the size this cortex was made for (a programming error).
@@ -170,11 +179,16 @@ impl VisualCortex {
             self.mask.bits.len() * 3,
             "the colour image's size"
         );
-        let rows = self.mask.bits.chunks_exact_mut(w).enumerate();
-        for (v, (bits, row)) in rows.filter_map(|(v, b)| Some((v, (b, depth.row(v)?)))) {
+        let region = self.region(table);
+        let (x0, x1) = region.x;
+        // clear outside the region, where the stages below do not look
+        self.mask.bits.fill(0);
+        let rows = (region.y.0..region.y.1).filter_map(|v| Some((v, depth.row(v)?)));
+        for (v, row) in rows {
             let at = v * w;
+            let bits = &mut self.mask.bits[at + x0..at + x1];
             let (sat, val) = (&hsv.saturation[at..at + w], &hsv.value[at..at + w]);
-            for (u, bit) in bits.iter_mut().enumerate() {
+            for (u, bit) in (x0..x1).zip(bits) {
                 let coloured = sat[u] >= s.min_saturation && val[u] >= s.min_value;
                 *bit = u8::from(
                     coloured
@@ -187,16 +201,16 @@ impl VisualCortex {
                 );
             }
         }
-        self.mask.open();
+        self.mask.open_within(region);
         // touching blocks, one behind the other in the image, part at a depth edge
         let z = &depth.z;
         let step = s.max_depth_step_m;
         self.blobs
-            .label_by(&self.mask, |a, b| (z[a] - z[b]).abs() <= step);
+            .label_by_within(&self.mask, region, |a, b| (z[a] - z[b]).abs() <= step);
         let n = self.blobs.blobs().len();
         self.sums.clear();
         self.sums.resize(n + 1, Sums::default());
-        for (i, &l, p) in labelled(&self.blobs.labels, w, depth) {
+        for (i, &l, p) in labelled(&self.blobs.labels, w, region, depth) {
             let sum = &mut self.sums[l as usize];
             for (k, c) in sum.rgb.iter_mut().enumerate() {
                 *c += u64::from(rgb[i * 3 + k]);
@@ -210,7 +224,7 @@ impl VisualCortex {
             }
         }
         // a second pass for the share near each blob's top
-        for (_, &l, p) in labelled(&self.blobs.labels, w, depth) {
+        for (_, &l, p) in labelled(&self.blobs.labels, w, region, depth) {
             if let Some(p) = p {
                 let sum = &mut self.sums[l as usize];
                 sum.near_top += u32::from(table.above(p) >= sum.highest - FLAT_TOP_M);
@@ -254,17 +268,21 @@ impl VisualCortex {
     }
 }
 
-/// The labelled pixels of `labels` (rows of `w`): index, label, and the pixel's point.
+/// The labelled pixels of `labels` (rows of `w`) in `region`: index, label, and the pixel's
+/// point.
 fn labelled<'a>(
     labels: &'a [u32],
     w: usize,
+    region: Region,
     depth: &'a DepthImage,
 ) -> impl Iterator<Item = (usize, &'a u32, Option<Vec3>)> + 'a {
-    labels.chunks_exact(w).enumerate().flat_map(move |(v, ls)| {
+    (region.y.0..region.y.1).flat_map(move |v| {
         let row = depth.row(v);
-        ls.iter()
-            .enumerate()
-            .filter(|(_, l)| **l != blobs::UNLABELLED)
-            .map(move |(u, l)| (v * w + u, l, row.and_then(|r| r.point(u))))
+        let at = v * w;
+        labels[at + region.x.0..at + region.x.1]
+            .iter()
+            .zip(region.x.0..)
+            .filter(|(l, _)| **l != blobs::UNLABELLED)
+            .map(move |(l, u)| (at + u, l, row.and_then(|r| r.point(u))))
     })
 }

@@ -17,6 +17,9 @@
 
 use glam::Vec3;
 
+use bica_hw::camera::Intrinsics;
+
+use crate::region::Region;
 use crate::thalamus::depth::DepthImage;
 
 /// What the search looks at, metres unless named otherwise.
@@ -84,6 +87,33 @@ impl Table {
             && l >= self.left_m.0 - margin
             && l <= self.left_m.1 + margin
     }
+
+    /// The image rectangle that holds every point over the footprint grown by `margin_m` and
+    /// from the top up to `max_above_m` above it: the bounds of that box's eight corners seen
+    /// by `camera` (a box wholly in front of the camera projects inside its corners' hull),
+    /// padded by two pixels. The whole image when a corner is not in front of the camera.
+    pub fn image_region(&self, camera: &Intrinsics, margin_m: f32, max_above_m: f32) -> Region {
+        let whole = Region::whole(camera.width, camera.height);
+        let (f, l) = (self.forward_m, self.left_m);
+        let mut u = (f32::INFINITY, f32::NEG_INFINITY);
+        let mut v = u;
+        let (f, l) = (
+            (f.0 - margin_m, f.1 + margin_m),
+            (l.0 - margin_m, l.1 + margin_m),
+        );
+        for (along, across) in [(f.0, l.0), (f.0, l.1), (f.1, l.0), (f.1, l.1)] {
+            for above in [0.0, max_above_m] {
+                let corner =
+                    self.forward * along + self.left * across + self.up * (self.height + above);
+                let Some(px) = camera.project(corner) else {
+                    return whole;
+                };
+                u = (u.0.min(px.x), u.1.max(px.x));
+                v = (v.0.min(px.y), v.1.max(px.y));
+            }
+        }
+        Region::covering(u, v, 2, camera.width, camera.height)
+    }
 }
 
 /// Why no table was found.
@@ -110,7 +140,14 @@ pub struct TableFinder {
     heights: Vec<u32>,
     forward: Vec<u32>,
     left: Vec<u32>,
+    /// The sampled points within reach, then those near the rough height: the fits and the
+    /// footprint run over these rather than over the image again.
+    points: Vec<Vec3>,
 }
+
+/// How far from the rough height a point is kept for the fits (m): wider than the first fit's
+/// band (two bins) by what a tilted table's far corner can differ from the level plane.
+const KEEP_BAND_M: f32 = 0.06;
 
 impl TableFinder {
     /// A finder with these settings.
@@ -121,6 +158,7 @@ impl TableFinder {
             heights: vec![0; (bins.max(1.0) as usize) + 1],
             forward: vec![0; FOOT_BINS],
             left: vec![0; FOOT_BINS],
+            points: Vec::new(),
         }
     }
 
@@ -139,29 +177,23 @@ impl TableFinder {
         // holds some of it
         let on = self.search.on_plane_m;
         for band in [2.0 * self.search.bin_m, on, 0.6 * on] {
-            plane = self.fit(depth, &plane, band).unwrap_or(plane);
+            plane = self.fit(&plane, band).unwrap_or(plane);
         }
         let (near2, far2) = self.range2();
-        let stride = self.search.stride.max(1);
-        let (w, h) = (depth.intrinsics().width, depth.intrinsics().height);
         self.forward.fill(0);
         self.left.fill(0);
         let mut n = 0u32;
-        for row in (0..h).step_by(stride).filter_map(|v| depth.row(v)) {
-            for u in (0..w).step_by(stride) {
-                let Some(p) = row.point(u) else { continue };
-                let height = p.dot(plane.up);
-                let d2 = (p - plane.up * height).length_squared();
-                if (height - plane.height).abs() > self.search.on_plane_m || d2 < near2 || d2 > far2
-                {
-                    continue;
-                }
-                n += 1;
-                let (f, l) = (foot_bin(p.dot(plane.forward)), foot_bin(p.dot(plane.left)));
-                if f < FOOT_BINS && l < FOOT_BINS {
-                    self.forward[f] += 1;
-                    self.left[l] += 1;
-                }
+        for &p in &self.points {
+            let height = p.dot(plane.up);
+            let d2 = (p - plane.up * height).length_squared();
+            if (height - plane.height).abs() > self.search.on_plane_m || d2 < near2 || d2 > far2 {
+                continue;
+            }
+            n += 1;
+            let (f, l) = (foot_bin(p.dot(plane.forward)), foot_bin(p.dot(plane.left)));
+            if f < FOOT_BINS && l < FOOT_BINS {
+                self.forward[f] += 1;
+                self.left[l] += 1;
             }
         }
         Ok(Table {
@@ -189,13 +221,20 @@ impl TableFinder {
         let stride = s.stride.max(1);
         let (w, h) = (depth.intrinsics().width, depth.intrinsics().height);
         self.heights.fill(0);
+        self.points.clear();
+        // room for every sample: this allocates at the first frame only
+        self.points.reserve(w.div_ceil(stride) * h.div_ceil(stride));
         let bins = self.heights.len();
         for row in (0..h).step_by(stride).filter_map(|v| depth.row(v)) {
             for u in (0..w).step_by(stride) {
                 let Some(p) = row.point(u) else { continue };
                 let below = -p.dot(up);
                 let d2 = (p + up * below).length_squared();
-                if d2 < near2 || d2 > far2 || below < s.below_camera_m.0 {
+                if d2 < near2 || d2 > far2 {
+                    continue;
+                }
+                self.points.push(p);
+                if below < s.below_camera_m.0 {
                     continue;
                 }
                 let bin = ((below - s.below_camera_m.0) / s.bin_m) as usize;
@@ -212,41 +251,39 @@ impl TableFinder {
         while best + 3 < bins && count(best + 1) > count(best) {
             best += 1;
         }
-        Ok(-(s.below_camera_m.0 + (best as f32 + 1.5) * s.bin_m))
+        let height = -(s.below_camera_m.0 + (best as f32 + 1.5) * s.bin_m);
+        self.points
+            .retain(|p| (p.dot(up) - height).abs() <= KEEP_BAND_M);
+        Ok(height)
     }
 
     /// The plane fitted to the sampled points within `band` of `plane`: their heights
     /// regressed on where they lie along and across it, `h = a f + b l + c`; `None` for too few
     /// points or a degenerate spread.
-    fn fit(&self, depth: &DepthImage, plane: &Plane, band: f32) -> Option<Plane> {
+    fn fit(&self, plane: &Plane, band: f32) -> Option<Plane> {
         let (near2, far2) = self.range2();
-        let stride = self.search.stride.max(1);
-        let (w, h) = (depth.intrinsics().width, depth.intrinsics().height);
         // sums over (f, l, 1) x (f, l, 1) and (f, l, 1) x height, in f64
         let mut m = [[0.0f64; 3]; 3];
         let mut r = [0.0f64; 3];
         let mut n = 0u32;
-        for row in (0..h).step_by(stride).filter_map(|v| depth.row(v)) {
-            for u in (0..w).step_by(stride) {
-                let Some(p) = row.point(u) else { continue };
-                let height = p.dot(plane.up);
-                let d2 = (p - plane.up * height).length_squared();
-                if (height - plane.height).abs() > band || d2 < near2 || d2 > far2 {
-                    continue;
-                }
-                let x = [
-                    f64::from(p.dot(plane.forward)),
-                    f64::from(p.dot(plane.left)),
-                    1.0,
-                ];
-                for i in 0..3 {
-                    for j in 0..3 {
-                        m[i][j] += x[i] * x[j];
-                    }
-                    r[i] += x[i] * f64::from(height);
-                }
-                n += 1;
+        for &p in &self.points {
+            let height = p.dot(plane.up);
+            let d2 = (p - plane.up * height).length_squared();
+            if (height - plane.height).abs() > band || d2 < near2 || d2 > far2 {
+                continue;
             }
+            let x = [
+                f64::from(p.dot(plane.forward)),
+                f64::from(p.dot(plane.left)),
+                1.0,
+            ];
+            for i in 0..3 {
+                for j in 0..3 {
+                    m[i][j] += x[i] * x[j];
+                }
+                r[i] += x[i] * f64::from(height);
+            }
+            n += 1;
         }
         if n < self.search.min_points {
             return None;
@@ -396,6 +433,63 @@ mod tests {
             finder.find(&depth, Vec3::Y * 9.8),
             Err(NoTable::TooFewPoints(0)),
             "no readings at all"
+        );
+    }
+
+    fn level_table(forward_m: (f32, f32)) -> Table {
+        Table {
+            up: Vec3::Y,
+            forward: Vec3::Z,
+            left: Vec3::X,
+            height: -0.5,
+            forward_m,
+            left_m: (-0.25, 0.25),
+            points: 1,
+        }
+    }
+
+    #[test]
+    fn the_image_region_by_hand_holds_every_point_over_the_table() {
+        let camera = Intrinsics {
+            fx: 500.0,
+            fy: 500.0,
+            cx: 320.0,
+            cy: 240.0,
+            width: 640,
+            height: 480,
+        };
+        let table = level_table((1.0, 1.5));
+        // grown by 0.1 m: 0.9-1.6 m ahead, 0.35 m either side, 0-0.5 m above the top (which
+        // lies 0.5 m below the camera). Its near corners at x = +-0.35, z = 0.9 project to
+        // u = 320 -+ 500 * 0.35 / 0.9 = 125.6 and 514.4; its near bottom edge to
+        // v = 240 + 500 * 0.5 / 0.9 = 517.8 (below the image); its top to v = 240.
+        let r = table.image_region(&camera, 0.1, 0.5);
+        assert_eq!(
+            r,
+            Region {
+                x: (123, 517),
+                y: (238, 480)
+            }
+        );
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        use rand::{RngExt, SeedableRng};
+        for _ in 0..2000 {
+            let p = Vec3::new(
+                rng.random_range(-0.35..0.35),
+                -0.5 + rng.random_range(0.0..0.5),
+                rng.random_range(0.9..1.6),
+            );
+            assert!(table.over(p, 0.1) && (0.0..=0.5).contains(&table.above(p)));
+            let px = camera.project(p).unwrap();
+            if camera.contains(px) {
+                assert!(r.contains(px.x as usize, px.y as usize), "{p} at {px}");
+            }
+        }
+        // a footprint reaching behind the camera: the whole image
+        let behind = level_table((-0.5, 1.5));
+        assert_eq!(
+            behind.image_region(&camera, 0.0, 0.1),
+            Region::whole(640, 480)
         );
     }
 }
