@@ -165,6 +165,79 @@ impl Ray {
     }
 }
 
+/// Where the Kinect sits on the robot: the torso's frame from the camera's skeleton space, to
+/// turn a perceived object's location into a pointing target. The camera is the front face of
+/// the collision box named `kinect` on the torso (the robot description's root link), looking
+/// forward, skeleton x the robot's left, y up, z ahead; its tilt motor turns it about
+/// skeleton x. The simulated world mounts its camera by the same rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KinectMount {
+    /// The camera's origin in the torso frame.
+    front: Vec3,
+}
+
+/// The collision box on the torso that is the Kinect.
+const KINECT_BOX: &str = "kinect";
+
+impl KinectMount {
+    /// The embedded description's mount.
+    pub fn embedded() -> Self {
+        Self::from_urdf("embedded bioloid-type-a.urdf", EMBEDDED_URDF)
+            .expect("the embedded description is tested to hold the Kinect")
+    }
+
+    /// The mount of a URDF's `kinect` box on its `torso`; `path` names it in errors.
+    pub fn from_urdf(path: &str, text: &str) -> Result<Self, PointingError> {
+        let bad = |why: String| PointingError::Description {
+            path: path.to_owned(),
+            why,
+        };
+        let robot = urdf_rs::read_from_string(text).map_err(|e| bad(e.to_string()))?;
+        let torso = robot
+            .links
+            .iter()
+            .find(|l| l.name == "torso")
+            .ok_or_else(|| bad("no link torso".into()))?;
+        let kinect = torso
+            .collision
+            .iter()
+            .find(|c| c.name.as_deref() == Some(KINECT_BOX))
+            .ok_or_else(|| bad(format!("link torso has no collision {KINECT_BOX:?}")))?;
+        let urdf_rs::Geometry::Box { size } = &kinect.geometry else {
+            return Err(bad(format!(
+                "the torso's {KINECT_BOX:?} collision is not a box"
+            )));
+        };
+        let [x, y, z] = kinect.origin.xyz.0;
+        let front = Vec3::new(x as f32, y as f32, z as f32) + Vec3::X * (size.0[0] as f32 / 2.0);
+        if !front.is_finite() {
+            return Err(bad(format!("the {KINECT_BOX:?} box is not finite")));
+        }
+        Ok(Self { front })
+    }
+
+    /// The torso's frame from skeleton space with the tilt motor at `tilt_deg` (clamped to its
+    /// range, 0 when not finite; positive turns the view up).
+    pub fn torso_from_skeleton(&self, tilt_deg: f32) -> Affine3A {
+        let (lo, hi) = crate::camera::TILT_RANGE_DEG;
+        let t = if tilt_deg.is_finite() {
+            tilt_deg.clamp(lo, hi)
+        } else {
+            0.0
+        };
+        // skeleton x, y, z are the torso's y (left), z (up), x (ahead)
+        let axes = glam::Mat3::from_cols(Vec3::Y, Vec3::Z, Vec3::X);
+        Affine3A::from_mat3_translation(axes, self.front)
+            * Affine3A::from_rotation_x(-t.to_radians())
+    }
+
+    /// A skeleton-space point (metres) in the torso's frame, the camera tilted by `tilt_deg`.
+    pub fn to_torso(&self, skeleton: Vec3, tilt_deg: f32) -> Vec3 {
+        self.torso_from_skeleton(tilt_deg)
+            .transform_point3(skeleton)
+    }
+}
+
 fn pose_of(p: &urdf_rs::Pose) -> Affine3A {
     let [r, pch, y] = p.rpy.0;
     let q = Quat::from_euler(EulerRot::ZYX, y as f32, pch as f32, r as f32);
@@ -520,6 +593,30 @@ mod tests {
 
     fn close(a: Vec3, b: Vec3, tol: f32) -> bool {
         (a - b).length() < tol
+    }
+
+    #[test]
+    fn the_kinect_mount_by_hand() {
+        let m = KinectMount::embedded();
+        // the URDF's kinect box: centre (-0.0122, 0, 0.077), 0.065 m deep; its front face is
+        // at x = -0.0122 + 0.0325 = 0.0203
+        let front = Vec3::new(0.0203, 0.0, 0.077);
+        // 1 m ahead, 0.2 m to the camera's left and 0.1 m above its axis
+        let p = m.to_torso(Vec3::new(0.2, 0.1, 1.0), 0.0);
+        assert!(close(p, front + Vec3::new(1.0, 0.2, 0.1), 1e-6), "{p}");
+        // tilted up 10 degrees, the optical axis rises: ahead cos 10, up sin 10
+        let (s10, c10) = 10f32.to_radians().sin_cos();
+        let p = m.to_torso(Vec3::Z, 10.0);
+        assert!(close(p, front + Vec3::new(c10, 0.0, s10), 1e-6), "{p}");
+        // past the motor's range it is clamped; not finite, level
+        assert_eq!(m.to_torso(Vec3::Z, 90.0), m.to_torso(Vec3::Z, 27.0));
+        assert_eq!(m.to_torso(Vec3::Z, f32::NAN), m.to_torso(Vec3::Z, 0.0));
+        // a description without the box is refused by name
+        let text = EMBEDDED_URDF.replace("<collision name=\"kinect\">", "<collision name=\"cam\">");
+        let err = KinectMount::from_urdf("x.urdf", &text)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("x.urdf") && err.contains("kinect"), "{err}");
     }
 
     #[test]

@@ -240,6 +240,23 @@ fn the_camera_looks_ahead_from_the_head_and_feels_gravity() {
 }
 
 #[test]
+fn the_camera_sits_where_the_robot_description_mounts_it() {
+    // perception turns what it sees into pointing targets by bica_hw's mount: the world's
+    // camera must be the same, relative to the torso, at every tilt
+    let b = body(STANDING);
+    let mount = bica_hw::pointing::KinectMount::embedded();
+    let root = RobotDescription::embedded().unwrap().root;
+    for tilt in [-27.0, -5.0, 0.0, 12.5, 27.0] {
+        let world = b.link_pose(root).inverse() * b.camera_pose(tilt);
+        let hw = mount.torso_from_skeleton(tilt);
+        for p in [Vec3::ZERO, Vec3::Z, Vec3::new(0.3, -0.2, 1.1)] {
+            let (a, c) = (world.transform_point3(p), hw.transform_point3(p));
+            assert!((a - c).length() < 1e-5, "tilt {tilt}: {a} {c}");
+        }
+    }
+}
+
+#[test]
 fn primitives_cover_every_shape_with_its_link_label() {
     let b = body(STANDING);
     let mut out = Vec::new();
