@@ -34,8 +34,10 @@ pub struct ObjectPercept {
     /// Where it stands on the table top: along the camera's forward direction and across (to
     /// the camera's left), metres.
     pub on_table: [f32; 2],
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// `position` in the robot's torso frame (metres; x forward, y left, z up, the origin
+    /// between the shoulder pitch joints), through the Kinect's mount and tilt: the target a
+    /// `PointRequest` points the robot's arm at.
+    pub target_m: [f32; 3],
 }
 
 /// One perception result.
@@ -94,6 +96,6 @@ pub struct PerceptFrame {
     /// system's monotonic clock), 0 before the first.
     pub answered_ns: u64,
 }
-crate::impl_frame!(PerceptFrame, "bica.PerceptFrame", 3);
-crate::assert_frame_size!(ObjectPercept, 72);
-crate::assert_frame_size!(PerceptFrame, 32 + 8 + 8 * 72 + 88);
+crate::impl_frame!(PerceptFrame, "bica.PerceptFrame", 4);
+crate::assert_frame_size!(ObjectPercept, 80);
+crate::assert_frame_size!(PerceptFrame, 32 + 8 + 8 * 80 + 88);

@@ -85,7 +85,7 @@ pub fn fill(p: &mut PerceptFrame, source_seq: u64, sight: &Sight, answering: &An
             confidence: seen.confidence,
             position: o.position.to_array(),
             on_table: o.on_table.to_array(),
-            reserved: 0,
+            target_m: seen.target.to_array(),
         };
         count += 1;
     }
@@ -189,6 +189,7 @@ mod tests {
             colour: Colour::Green,
             shape: Shape::Cube,
             confidence: 0.8,
+            target: Vec3::new(1.07, 0.02, -0.22),
         }
     }
 
@@ -224,6 +225,7 @@ mod tests {
         assert_eq!(o.location, [100.0, 210.0, 1.05]);
         assert_eq!(o.position, [0.02, -0.3, 1.05]);
         assert_eq!(o.on_table, [1.0, -0.02]);
+        assert_eq!(o.target_m, [1.07, 0.02, -0.22]);
         assert_eq!(o.confidence, 0.8);
         for unused in &p.objects[2..] {
             assert_eq!(*unused, ObjectPercept::default());

@@ -4,6 +4,7 @@
 //! Every buffer is sized at start; a frame allocates nothing (`tests/pipeline_world.rs`).
 
 use bica_hw::camera::RGB;
+use bica_hw::pointing::KinectMount;
 use bica_shm_types::KinectFrame;
 use bica_shm_types::task::{Colour, Shape};
 use glam::Vec3;
@@ -34,6 +35,8 @@ pub struct Seen {
     pub shape: Shape,
     /// ... and the product of the two networks' probabilities.
     pub confidence: f32,
+    /// Its place in the robot's torso frame (metres), where the robot points at it.
+    pub target: Vec3,
 }
 
 /// What one frame showed.
@@ -69,6 +72,7 @@ pub struct Pipeline {
     depth: DepthImage,
     finder: TableFinder,
     cortex: VisualCortex,
+    mount: KinectMount,
 }
 
 impl Pipeline {
@@ -81,6 +85,7 @@ impl Pipeline {
             depth: DepthImage::new(RGB),
             finder: TableFinder::new(TableSearch::default()),
             cortex: VisualCortex::new(RGB, VisualSettings::default()),
+            mount: KinectMount::embedded(),
         }
     }
 
@@ -123,6 +128,7 @@ impl Pipeline {
                 colour,
                 shape,
                 confidence,
+                target: self.mount.to_torso(o.position, frame.tilt_deg),
             });
             sight.count += 1;
         }

@@ -1,6 +1,6 @@
 //! The stages together on the simulated world's frames: every visible block recognised by the
-//! embedded default models, on scenes they were not trained on, and the child's face seen,
-//! without allocating once warm.
+//! embedded default models, on scenes they were not trained on, each with its place in the
+//! robot's torso frame, and the child's face seen, without allocating once warm.
 
 use bica_alloc_count::allocations;
 use bica_perception::gestures::model::PeopleModels;
@@ -10,7 +10,7 @@ use bica_shm_types::task::{Colour, Shape};
 use bica_shm_types::{KinectFrame, WorldTruth};
 use bica_world::scene::Scene;
 use bica_world::world::World;
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 
 #[global_allocator]
 static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
@@ -22,6 +22,7 @@ fn the_default_scenes_blocks_are_recognised_without_allocating() {
         PeopleModels::embedded().unwrap(),
     );
     let (mut right, mut blocks) = (0, 0);
+    let mount = bica_hw::pointing::KinectMount::embedded();
     // the default scene's own blocks under three seeds' light; the models were trained on
     // `bica perception dataset` scenes (random blocks, seeds 1000-1299)
     for seed in [2u64, 9, 31] {
@@ -56,6 +57,15 @@ fn the_default_scenes_blocks_are_recognised_without_allocating() {
                     d(x).total_cmp(&d(y))
                 })
                 .expect("objects seen");
+            // its pointing target: the block's centre in the torso frame, to within its
+            // half-size (the points seen are its near faces, not its centre)
+            let truth_target = mount.to_torso(Vec3::from_array(b.camera), truth.tilt_deg);
+            let off = seen.target.distance(truth_target);
+            assert!(
+                off < 0.04,
+                "seed {seed}: target {} for {truth_target}",
+                seen.target
+            );
             if Some(seen.colour) == Colour::from_id(b.colour)
                 && Some(seen.shape) == Shape::from_id(b.shape)
             {
