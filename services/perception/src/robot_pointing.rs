@@ -26,17 +26,20 @@ use crate::temporal::mlp::{Mlp, MlpError, Training};
 pub const HIT_M: f32 = 0.025;
 
 /// The targets the default models learn (the right arm's; torso frame, metres). The default
-/// scene's blocks stand 0.9-1.2 m ahead of the torso and about 0.18 m below it, within 0.2 m
-/// either side (the scene file's geometry): the region holds them with room around.
+/// scene's blocks stand 0.9-1.15 m ahead of the torso, within 0.2 m either side, and at about
+/// the height of its origin (0.02-0.06 m above it): the robot standing leans forward about 10
+/// degrees in the world, so the table, 0.2 m below the camera, is nearly level with the
+/// torso's own x axis 1 m out. The region holds them with room around, down to the robot's
+/// feet's level ahead and up to a table higher than the torso.
 pub const DEFAULT_REGION: Region = Region {
     x_m: [0.5, 1.5],
     y_m: [-0.45, 0.0],
-    z_m: [-0.35, 0.0],
+    z_m: [-0.3, 0.15],
 };
 
-/// The shoulder pitch's range drawn (servo angle, degrees): level to 50 degrees down, and a
-/// little up, so the region's edges are covered.
-const PITCH_DEG: (f32, f32) = (-50.0, 10.0);
+/// The shoulder pitch's range drawn (servo angle, degrees): level to 50 degrees down, and up
+/// far enough for the region's top near corner (0.15 m up at 0.5 m: 17 degrees).
+const PITCH_DEG: (f32, f32) = (-50.0, 22.0);
 /// The shoulder roll's (degrees): -90 points ahead; from 55 degrees to the right to 20 across.
 const ROLL_DEG: (f32, f32) = (-110.0, -35.0);
 
@@ -203,10 +206,17 @@ mod tests {
             let ray = arm.ray([p.angles[0], p.angles[1], 0.0]);
             assert!(ray.miss(p.target) < 1e-4, "{p:?}");
         }
-        // the region is covered to its corners, not only near the middle
-        let near = s.iter().any(|p| p.target.x < 0.6 && p.target.y < -0.3);
-        let far = s.iter().any(|p| p.target.x > 1.4 && p.target.y > -0.05);
-        assert!(near && far);
+        // the region is covered out to its edges, not only near the middle: near and wide, far
+        // and ahead (postures drawn evenly put fewer targets far out, where a degree of pitch
+        // sweeps further), above the torso (where the default scene's blocks are) and low
+        let count = |f: &dyn Fn(Vec3) -> bool| s.iter().filter(|p| f(p.target)).count();
+        let near = count(&|t| t.x < 0.6 && t.y < -0.3);
+        let far = count(&|t| t.x > 1.3 && t.y > -0.1);
+        let (high, low) = (count(&|t| t.z > 0.1), count(&|t| t.z < -0.25));
+        assert!(
+            near > 0 && far > 0 && high > 0 && low > 0,
+            "{near} {far} {high} {low}"
+        );
     }
 
     #[test]
