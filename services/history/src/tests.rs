@@ -1,0 +1,185 @@
+use super::*;
+use std::os::unix::fs::PermissionsExt;
+
+fn start() -> SessionStart {
+    SessionStart {
+        participant: "c07".into(),
+        group: "adhd".into(),
+        asker: "robot".into(),
+        plan: "participant = \"c07\"\n".into(),
+        started_ns: 1_000,
+        games: vec![
+            GameStart {
+                game: "peek-a-boo".into(),
+                role: "demonstrator".into(),
+                trials: 2,
+                timeout_ms: 8000,
+            },
+            GameStart {
+                game: "just-imitate".into(),
+                role: "observer".into(),
+                trials: 2,
+                timeout_ms: 6000,
+            },
+        ],
+    }
+}
+
+fn trial(ordinal: u32, outcome: Outcome) -> Trial {
+    let answered = outcome != Outcome::Timeout;
+    Trial {
+        ordinal,
+        request: ordinal + 1,
+        asked: "hide-face".into(),
+        requested_ns: 5_000 + u64::from(ordinal),
+        response_s: answered.then_some(2.25),
+        recognised: answered.then(|| {
+            if outcome == Outcome::Correct {
+                "hide-face".into()
+            } else {
+                "clapping".into()
+            }
+        }),
+        gesture_error: answered.then_some(12.5),
+        tf: outcome == Outcome::Correct,
+        outcome,
+    }
+}
+
+fn snapshot() -> LimbicSnapshot {
+    LimbicSnapshot {
+        arousal: -0.1,
+        valence: 0.6,
+        emotion: "happy".into(),
+        rew_am: 0.8,
+        performance: 0.7,
+        epi_resp: 0.5,
+        cost_j: 0.25,
+        bg_state: 2,
+        action_set: 1,
+        gesture: "clapping".into(),
+        rew_bg: 0.3,
+    }
+}
+
+#[test]
+fn a_session_is_written_and_read_back_whole_across_reopening() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("state/history.db");
+    let mut h = History::open(&path).unwrap();
+    assert_eq!(h.version().unwrap(), SCHEMA_VERSION);
+    let (session, games) = h.begin_session(&start()).unwrap();
+    assert_eq!(games.len(), 2);
+    h.record_trial(games[0], &trial(0, Outcome::Correct), Some(&snapshot()))
+        .unwrap();
+    h.record_trial(games[0], &trial(1, Outcome::Timeout), None)
+        .unwrap();
+    drop(h);
+
+    let mut h = History::open(&path).unwrap();
+    let open = h.open_sessions().unwrap();
+    assert_eq!(
+        open,
+        [Session {
+            id: session,
+            participant: "c07".into(),
+            state: "open".into(),
+            games: games.clone()
+        }]
+    );
+    let got = h.trials(games[0]).unwrap();
+    assert_eq!(got.len(), 2);
+    assert_eq!(got[0], (trial(0, Outcome::Correct), Some(snapshot())));
+    assert_eq!(got[1], (trial(1, Outcome::Timeout), None));
+    assert!(h.trials(games[1]).unwrap().is_empty());
+    h.end_session(session, false, 9_000).unwrap();
+    assert!(h.open_sessions().unwrap().is_empty());
+    assert_eq!(h.all_sessions().unwrap()[0].state, "closed");
+}
+
+#[test]
+fn what_it_refuses() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = History::open(&dir.path().join("h.db")).unwrap();
+    let (session, games) = h.begin_session(&start()).unwrap();
+    // a game that does not exist
+    assert!(matches!(
+        h.record_trial(999, &trial(0, Outcome::Correct), None),
+        Err(HistoryError::Missing { what: "game", .. })
+    ));
+    // the same trial twice
+    h.record_trial(games[1], &trial(0, Outcome::Incorrect), None)
+        .unwrap();
+    assert!(matches!(
+        h.record_trial(games[1], &trial(0, Outcome::Incorrect), None),
+        Err(HistoryError::Sql(_))
+    ));
+    // a failed trial leaves nothing half-written: the one before stands alone
+    assert_eq!(h.trials(games[1]).unwrap().len(), 1);
+    assert!(matches!(
+        h.end_session(session + 7, true, 1),
+        Err(HistoryError::Missing {
+            what: "session",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn the_files_are_private_and_a_planted_link_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("new/dir/history.db");
+    let mut h = History::open(&path).unwrap();
+    h.begin_session(&start()).unwrap();
+    let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode(&path), 0o600);
+    assert_eq!(mode(&dir.path().join("new/dir")), 0o700);
+    // SQLite gives the WAL the database's own mode
+    let wal = dir.path().join("new/dir/history.db-wal");
+    assert_eq!(mode(&wal), 0o600);
+    drop(h);
+
+    let victim = dir.path().join("victim");
+    std::fs::write(&victim, "keep me").unwrap();
+    let link = dir.path().join("linked.db");
+    std::os::unix::fs::symlink(&victim, &link).unwrap();
+    assert!(matches!(History::open(&link), Err(HistoryError::Link(_))));
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
+}
+
+#[test]
+fn a_database_from_a_newer_build_is_refused_and_an_old_one_migrated() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("h.db");
+    // an empty database of version 0 (as a fresh file is) gets every migration
+    {
+        let db = Connection::open(&path).unwrap();
+        db.pragma_update(None, "user_version", 0).unwrap();
+    }
+    let h = History::open(&path).unwrap();
+    assert_eq!(h.version().unwrap(), SCHEMA_VERSION);
+    drop(h);
+    {
+        let db = Connection::open(&path).unwrap();
+        db.pragma_update(None, "user_version", SCHEMA_VERSION + 1)
+            .unwrap();
+    }
+    let err = History::open(&path).err().expect("a newer schema");
+    assert!(
+        matches!(err, HistoryError::Newer { found, .. } if found == SCHEMA_VERSION + 1),
+        "{err}"
+    );
+    assert!(err.to_string().contains("schema version"), "{err}");
+}
+
+#[test]
+fn a_file_that_is_not_a_database_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("h.db");
+    std::fs::write(
+        &path,
+        b"this is not an SQLite file, just some text of some length",
+    )
+    .unwrap();
+    assert!(matches!(History::open(&path), Err(HistoryError::Sql(_))));
+}
