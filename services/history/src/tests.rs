@@ -183,3 +183,83 @@ fn a_file_that_is_not_a_database_is_an_error() {
     .unwrap();
     assert!(matches!(History::open(&path), Err(HistoryError::Sql(_))));
 }
+
+/// The environment variable that turns [`writer_child`] into a writer.
+const WRITER: &str = "BICA_HISTORY_TEST_WRITER";
+
+/// Not a test by itself: run by the kill test below as a child process, it writes trials with
+/// their snapshots as fast as it can, printing each ordinal once its transaction is committed.
+#[test]
+fn writer_child() {
+    let Some(path) = std::env::var_os(WRITER) else {
+        return;
+    };
+    use std::io::Write;
+    let mut h = History::open(Path::new(&path)).unwrap();
+    let (_, games) = h.begin_session(&start()).unwrap();
+    let mut out = std::io::stdout().lock();
+    for k in 0.. {
+        h.record_trial(games[0], &trial(k, Outcome::Correct), Some(&snapshot()))
+            .unwrap();
+        writeln!(out, "committed {k}").unwrap();
+        out.flush().unwrap();
+    }
+}
+
+#[test]
+fn a_writer_killed_mid_session_loses_at_most_its_trial_in_progress() {
+    use std::io::BufRead;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("h.db");
+    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "tests::writer_child",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(WRITER, &path)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(child.stdout.take().unwrap()).lines();
+    // wait for some trials, then kill -9 in the middle of whatever it is doing
+    let mut last = None;
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        if let Some(k) = line.strip_prefix("committed ") {
+            last = Some(k.parse::<u32>().unwrap());
+            if last >= Some(40) {
+                break;
+            }
+        }
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let last = last.expect("the writer committed trials");
+
+    let h = History::open(&path).unwrap();
+    let ok: String =
+        h.db.query_row("PRAGMA integrity_check", [], |r| r.get(0))
+            .unwrap();
+    assert_eq!(ok, "ok");
+    let session = &h.open_sessions().unwrap()[0];
+    let trials = h.trials(session.games[0]).unwrap();
+    // every trial it said was committed is there, and every trial there is whole (with its
+    // snapshot) and in order: the one it was writing when killed is absent, not half-written
+    assert!(
+        trials.len() as u32 >= last + 1,
+        "{} < {}",
+        trials.len(),
+        last + 1
+    );
+    for (k, (t, l)) in trials.iter().enumerate() {
+        assert_eq!(*t, trial(k as u32, Outcome::Correct));
+        assert_eq!(
+            l.as_ref(),
+            Some(&snapshot()),
+            "trial {k} without its snapshot"
+        );
+    }
+}
