@@ -249,10 +249,9 @@ fn a_writer_killed_mid_session_loses_at_most_its_trial_in_progress() {
     // every trial it said was committed is there, and every trial there is whole (with its
     // snapshot) and in order: the one it was writing when killed is absent, not half-written
     assert!(
-        trials.len() as u32 >= last + 1,
-        "{} < {}",
-        trials.len(),
-        last + 1
+        trials.len() as u32 > last,
+        "{} trials, {last} said",
+        trials.len()
     );
     for (k, (t, l)) in trials.iter().enumerate() {
         assert_eq!(*t, trial(k as u32, Outcome::Correct));
