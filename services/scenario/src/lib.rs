@@ -5,9 +5,11 @@
 //! - [`plan`]: the session plan (who plays, who asks, the games with their trials, time-outs
 //!   and the robot's role), TOML with an embedded default.
 //! - [`trial`]: a trial's score from perception's answer to its request.
+//! - [`session`]: the session's course, game by game and trial by trial.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod plan;
+pub mod session;
 pub mod trial;

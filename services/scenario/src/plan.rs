@@ -174,7 +174,7 @@ impl Plan {
     }
 
     /// This plan with `text`'s keys over it.
-    fn over(mut self, origin: &str, text: &str) -> Result<Self, PlanError> {
+    pub(crate) fn over(mut self, origin: &str, text: &str) -> Result<Self, PlanError> {
         let parse = |why: String| PlanError::Parse {
             origin: origin.to_owned(),
             why,
