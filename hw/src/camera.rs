@@ -65,6 +65,16 @@ pub const IR_CAMERA_X_M: f32 = -0.025;
 pub const IR_PROJECTOR_X_M: f32 = 0.050;
 /// The tilt motor's range, degrees.
 pub const TILT_RANGE_DEG: (f32, f32) = (-27.0, 27.0);
+
+/// A tilt angle as the motor can hold it: clamped to [`TILT_RANGE_DEG`], level (0) when not
+/// finite.
+pub fn clamp_tilt_deg(deg: f32) -> f32 {
+    if deg.is_finite() {
+        deg.clamp(TILT_RANGE_DEG.0, TILT_RANGE_DEG.1)
+    } else {
+        0.0
+    }
+}
 /// The four microphones' positions along skeleton-space x (metres), channels 1-4.
 pub const MIC_X_M: [f32; 4] = [0.113, -0.036, -0.076, -0.113];
 /// Speed of sound in a room at about 20 degrees C, m/s.

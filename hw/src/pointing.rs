@@ -219,12 +219,7 @@ impl KinectMount {
     /// The torso's frame from skeleton space with the tilt motor at `tilt_deg` (clamped to its
     /// range, 0 when not finite; positive turns the view up).
     pub fn torso_from_skeleton(&self, tilt_deg: f32) -> Affine3A {
-        let (lo, hi) = crate::camera::TILT_RANGE_DEG;
-        let t = if tilt_deg.is_finite() {
-            tilt_deg.clamp(lo, hi)
-        } else {
-            0.0
-        };
+        let t = crate::camera::clamp_tilt_deg(tilt_deg);
         // skeleton x, y, z are the torso's y (left), z (up), x (ahead)
         let axes = glam::Mat3::from_cols(Vec3::Y, Vec3::Z, Vec3::X);
         Affine3A::from_mat3_translation(axes, self.front)

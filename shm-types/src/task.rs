@@ -116,6 +116,17 @@ impl Game {
             Game::LearnOurBody => &[Gesture::ShowChest, Gesture::ShowHead, Gesture::ShowLeg],
         }
     }
+
+    /// The gestures the game asks for, in the order a session asks them (thesis 4.3): its
+    /// [`Game::gestures`] less those that are only ever wrong answers (clapping in
+    /// peek-a-boo, arms up in stand-up sit-down).
+    pub fn asked(self) -> &'static [Gesture] {
+        match self {
+            Game::PeekABoo => &[Gesture::HideFace, Gesture::ShowFace],
+            Game::StandUpSitDown => &[Gesture::StandUp, Gesture::SitDown],
+            Game::JustImitate | Game::LearnOurBody => self.gestures(),
+        }
+    }
 }
 
 vocabulary! {
@@ -268,6 +279,15 @@ impl TaskRequest {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_game_asks_only_its_own_gestures_and_every_one_asks_two_or_more() {
+        for &g in Game::ALL {
+            assert!(g.asked().iter().all(|x| g.gestures().contains(x)), "{g:?}");
+            assert!(g.asked().len() >= 2, "{g:?}");
+        }
+        assert!(!Game::PeekABoo.asked().contains(&Gesture::Clapping));
+    }
 
     #[test]
     fn each_game_asks_for_distinct_postural_gestures() {

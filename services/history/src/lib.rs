@@ -18,7 +18,7 @@
 use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
 
-use rusqlite::{Connection, OptionalExtension, params};
+use rusqlite::{Connection, OpenFlags, OptionalExtension, params};
 
 /// The schema, one migration a version: `MIGRATIONS[k]` takes version k to k + 1.
 const MIGRATIONS: &[&str] = &[
@@ -263,7 +263,13 @@ impl History {
             .custom_flags(bica_os::fs::NO_FOLLOW | bica_os::fs::CLOSE_ON_EXEC)
             .open(path)
             .map_err(file)?;
-        let db = Connection::open(path)?;
+        // and SQLite too refuses a link put there since (the database's own name; its WAL
+        // and shared-memory files sit beside it in the private directory)
+        let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
+            | OpenFlags::SQLITE_OPEN_CREATE
+            | OpenFlags::SQLITE_OPEN_NOFOLLOW
+            | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+        let db = Connection::open_with_flags(path, flags)?;
         db.pragma_update(None, "journal_mode", "WAL")?;
         db.pragma_update(None, "synchronous", "FULL")?;
         db.pragma_update(None, "foreign_keys", "ON")?;
@@ -450,6 +456,14 @@ impl History {
         )?;
         let rows = q.query_map([game], |r| {
             let outcome: String = r.get(8)?;
+            // the schema's CHECK admits only the three names; anything else is a damaged file
+            let outcome = Outcome::from_name(&outcome).ok_or_else(|| {
+                rusqlite::Error::FromSqlConversionFailure(
+                    8,
+                    rusqlite::types::Type::Text,
+                    format!("outcome {outcome:?}").into(),
+                )
+            })?;
             let trial = Trial {
                 ordinal: r.get(0)?,
                 request: r.get(1)?,
@@ -459,8 +473,7 @@ impl History {
                 recognised: r.get(5)?,
                 gesture_error: r.get(6)?,
                 tf: r.get(7)?,
-                // the schema's CHECK admits only these names
-                outcome: Outcome::from_name(&outcome).unwrap_or(Outcome::Timeout),
+                outcome,
             };
             let limbic = match r.get::<_, Option<f64>>(9)? {
                 None => None,

@@ -49,9 +49,19 @@ impl Region {
         }
     }
 
-    /// Its pixels.
+    /// The part of it inside a `width` x `height` image (empty, never inverted, when it
+    /// misses the image or ends before it starts).
+    pub fn clipped(&self, width: usize, height: usize) -> Self {
+        let span = |(a, b): (usize, usize), n: usize| (a.min(n), b.min(n).max(a.min(n)));
+        Self {
+            x: span(self.x, width),
+            y: span(self.y, height),
+        }
+    }
+
+    /// Its pixels (none for an inverted one).
     pub fn area(&self) -> usize {
-        (self.x.1 - self.x.0) * (self.y.1 - self.y.0)
+        self.x.1.saturating_sub(self.x.0) * self.y.1.saturating_sub(self.y.0)
     }
 
     /// Whether it holds no pixel.
@@ -99,6 +109,32 @@ mod tests {
         );
         // beside it, it is empty
         let r = Region::covering((-50.0, -10.0), (10.0, 20.0), 2, 640, 480);
+        assert!(r.is_empty() && r.fits(640, 480));
+        // clipped to a smaller image
+        let r = Region {
+            x: (100, 700),
+            y: (10, 20),
+        }
+        .clipped(640, 15);
+        assert_eq!(
+            r,
+            Region {
+                x: (100, 640),
+                y: (10, 15)
+            }
+        );
+        let r = Region {
+            x: (50, 20),
+            y: (700, 800),
+        }
+        .clipped(640, 480);
+        assert_eq!(
+            r,
+            Region {
+                x: (50, 50),
+                y: (480, 480)
+            }
+        );
         assert!(r.is_empty() && r.fits(640, 480));
         // a bound at infinity or NaN gives the whole image
         assert_eq!(

@@ -2,6 +2,8 @@
 //! for one of the game's gestures, waited for until perception answers it (with the gesture
 //! made, or a time-out), scored, then the gap, then the next.
 //!
+//! A trial asks for the next of its game's [`Game::asked`] gestures.
+//!
 //! Pure logic, driven by the daemon's ticks: [`Runner::tick`] takes the time and the newest
 //! percept and says what to do. Perception decides when a request has timed out (it sees the
 //! frames); should no answer come at all (perception down), the runner scores the trial a
@@ -18,23 +20,6 @@ use crate::trial::{BadAnswer, Scored, score};
 
 /// How long past a request's time-out the runner waits for perception's answer.
 pub const NO_ANSWER_GRACE_MS: u32 = 2_000;
-
-/// The gestures a game asks for, in turn (thesis 4.3; a game's other gestures are only ever
-/// wrong answers).
-pub fn asked(game: Game) -> &'static [Gesture] {
-    match game {
-        Game::PeekABoo => &[Gesture::HideFace, Gesture::ShowFace],
-        Game::StandUpSitDown => &[Gesture::StandUp, Gesture::SitDown],
-        Game::JustImitate => &[
-            Gesture::ArmsUp,
-            Gesture::Clapping,
-            Gesture::Salute,
-            Gesture::ShowChest,
-            Gesture::ShowHead,
-        ],
-        Game::LearnOurBody => &[Gesture::ShowChest, Gesture::ShowHead, Gesture::ShowLeg],
-    }
-}
 
 /// A request to make.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -133,7 +118,7 @@ impl Runner {
                     self.phase = Phase::Done;
                     return Step::Done;
                 };
-                let list = asked(g.game);
+                let list = g.game.asked();
                 let ask = Ask {
                     request: self.next_request,
                     game_index: self.game,
@@ -317,12 +302,5 @@ mod tests {
         assert_eq!(r.standing(), Some(a));
         let s = r.tick(2 * MS, Some(&answer(&a, Some(Gesture::HideFace))));
         assert!(matches!(s, Step::Scored { .. }));
-    }
-
-    #[test]
-    fn every_game_asks_only_its_own_gestures() {
-        for &g in Game::ALL {
-            assert!(asked(g).iter().all(|x| g.gestures().contains(x)), "{g:?}");
-        }
     }
 }

@@ -445,12 +445,7 @@ impl Body {
     /// `bica_hw::camera`) with the tilt motor at `tilt_deg` (clamped to its range; positive
     /// turns the view up).
     pub fn camera_pose(&self, tilt_deg: f32) -> Affine3A {
-        let (lo, hi) = bica_hw::camera::TILT_RANGE_DEG;
-        let t = if tilt_deg.is_finite() {
-            tilt_deg.clamp(lo, hi)
-        } else {
-            0.0
-        };
+        let t = bica_hw::camera::clamp_tilt_deg(tilt_deg);
         // about skeleton x (the camera's left): +z (ahead) turns toward +y (up)
         self.link_pose(self.desc.root) * self.kinect * Affine3A::from_rotation_x(-t.to_radians())
     }

@@ -133,10 +133,7 @@ impl Blobs {
         let w = self.width;
         assert_eq!(mask.bits.len(), self.labels.len(), "the mask's size");
         let h = self.labels.len() / w.max(1);
-        let r = Region {
-            x: (region.x.0.min(w), region.x.1.min(w)),
-            y: (region.y.0.min(h), region.y.1.min(h)),
-        };
+        let r = region.clipped(w, h);
         let (x0, x1) = r.x;
         for y in self.last.y.0..self.last.y.1 {
             self.labels[y * w + self.last.x.0..y * w + self.last.x.1].fill(UNLABELLED);

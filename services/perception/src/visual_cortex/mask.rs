@@ -45,10 +45,7 @@ impl Mask {
     /// same result: what lies outside counts as clear either way, and the opening never sets a
     /// pixel that was clear). A region reaching outside the image is clipped to it.
     pub fn open_within(&mut self, region: Region) {
-        let r = Region {
-            x: (region.x.0.min(self.width), region.x.1.min(self.width)),
-            y: (region.y.0.min(self.height), region.y.1.min(self.height)),
-        };
+        let r = region.clipped(self.width, self.height);
         if r.is_empty() {
             return;
         }

@@ -94,13 +94,12 @@ impl Table {
     /// padded by two pixels. The whole image when a corner is not in front of the camera.
     pub fn image_region(&self, camera: &Intrinsics, margin_m: f32, max_above_m: f32) -> Region {
         let whole = Region::whole(camera.width, camera.height);
-        let (f, l) = (self.forward_m, self.left_m);
+        let (f, l) = (
+            (self.forward_m.0 - margin_m, self.forward_m.1 + margin_m),
+            (self.left_m.0 - margin_m, self.left_m.1 + margin_m),
+        );
         let mut u = (f32::INFINITY, f32::NEG_INFINITY);
         let mut v = u;
-        let (f, l) = (
-            (f.0 - margin_m, f.1 + margin_m),
-            (l.0 - margin_m, l.1 + margin_m),
-        );
         for (along, across) in [(f.0, l.0), (f.0, l.1), (f.1, l.0), (f.1, l.1)] {
             for above in [0.0, max_above_m] {
                 let corner =
