@@ -23,7 +23,7 @@ pub use health::{DaemonState, HealthFrame, LatencySummary};
 pub use kinect::KinectFrame;
 pub use limbic::{ActionSelection, LINE_SNAPSHOT, LimbicState, PLANE_SNAPSHOT};
 pub use percept::PerceptFrame;
-pub use pointing::PointRequest;
+pub use pointing::{GestureRequest, PointRequest};
 pub use servo::{ServoCommands, ServoStates};
 pub use task::TaskRequest;
 pub use world::{WorldStatus, WorldTruth};

@@ -19,6 +19,8 @@ pub const ACTION_SELECTION: &str = "bica/limbic/action";
 pub const SERVO_COMMANDS: &str = "bica/motor/servo-commands";
 /// Requests to the motor daemon to point at a place.
 pub const POINT_REQUEST: &str = "bica/motor/point";
+/// Requests to the motor daemon to play a gesture (the games' demonstrations).
+pub const GESTURE_REQUEST: &str = "bica/motor/gesture";
 /// Positions, speeds, loads and errors read back from the 18 servos.
 pub const SERVO_STATES: &str = "bica/motor/servo-states";
 /// Requests to a person from the scenario manager (or the teacher): what to do next.
@@ -45,6 +47,7 @@ pub const STREAMS: &[(&str, &str)] = &[
     ("servo_commands", SERVO_COMMANDS),
     ("servo_states", SERVO_STATES),
     ("point_request", POINT_REQUEST),
+    ("gesture_request", GESTURE_REQUEST),
     ("task_request", TASK_REQUEST),
     ("world_truth", WORLD_TRUTH),
     ("world_status", WORLD_STATUS),

@@ -57,6 +57,16 @@ pub struct ServoStates {
     pub playing: u8,
     /// Failed bus transactions so far (timeouts, bad replies, I/O errors), saturating.
     pub bus_errors: u16,
+    /// The number of the last `GestureRequest` that started playing (0: none yet) ...
+    pub gesture_started: u32,
+    /// ... and of the last one that is over: played to its end, stopped by the safety rules,
+    /// refused (a gesture the robot cannot show) or dropped after waiting too long.
+    pub gesture_ended: u32,
+    /// Who asked for what is playing, a `Requester` id + 1 (0: nothing plays).
+    pub playing_for: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 7],
 }
-crate::impl_frame!(ServoStates, "bica.ServoStates", 2);
-crate::assert_frame_size!(ServoStates, 32 + 3 * 36 + 4 * 18 + 4);
+// Schema 3: `gesture_started`, `gesture_ended`, `playing_for`.
+crate::impl_frame!(ServoStates, "bica.ServoStates", 3);
+crate::assert_frame_size!(ServoStates, 32 + 3 * 36 + 4 * 18 + 4 + 16);

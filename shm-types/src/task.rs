@@ -225,6 +225,19 @@ vocabulary! {
     }
 }
 
+vocabulary! {
+    /// Who asked the robot to move: the motor daemon's requests each name theirs, so that its
+    /// arbitration and its record can tell a demonstration from a reaction.
+    Requester {
+        /// The limbic system's feedback (the basal ganglia's choice).
+        Limbic = "limbic",
+        /// The scenario manager: a game's demonstration, or pointing at an object.
+        Scenario = "scenario",
+        /// A person at the host: a test, `bica motor`, a therapist's console.
+        Operator = "operator",
+    }
+}
+
 /// One request to a person: "do this gesture" (and, for pointing and looking, "at that object";
 /// for a question, "say this"). A new request has a new `request` number; repeated frames of one
 /// request carry the same number, so a reader acts once per number.

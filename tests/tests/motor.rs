@@ -382,6 +382,92 @@ fn corrupted_and_missing_replies_are_survived_and_counted() {
 }
 
 #[test]
+fn every_game_gesture_is_demonstrated_on_request_and_feedback_waits_for_it() {
+    use bica_shm_types::GestureRequest;
+    use bica_shm_types::task::{Gesture, Requester};
+    let probe = System::new("motor-demo-probe", "");
+    let (bus, link) = sim(&probe);
+    // the test's requests are the only commands: a long hold keeps the watchdog out of it
+    let sys = System::new("motor-demo", &config_with(&link, 60_000, 0, ""));
+    let (sup, mut choices, mut states, ipc) = start(&sys);
+    let mut shows = ipc
+        .publisher::<GestureRequest>(sys.config.stream("gesture_request").unwrap())
+        .unwrap();
+    let scenario = Requester::Scenario.id() as u8 + 1;
+    let mut last = None;
+    let mut newest = |states: &mut bica_runtime::FrameSubscriber<ServoStates>| {
+        while let Some(s) = states.receive().unwrap() {
+            last = Some(*s.payload());
+        }
+        last
+    };
+    let game = [
+        Gesture::ShowChest,
+        Gesture::ShowHead,
+        Gesture::ShowLeg,
+        Gesture::ArmsUp,
+        Gesture::SitDown,
+        Gesture::StandUp,
+    ];
+    for (k, g) in game.into_iter().enumerate() {
+        let number = k as u32 + 1;
+        let before = newest(&mut states).expect("states").present_position;
+        shows
+            .publish(0, |r| {
+                r.request = number;
+                r.gesture = g.id();
+                r.requester = Requester::Scenario.id();
+            })
+            .unwrap();
+        let (mut moved, mut pages) = (0u16, std::collections::BTreeSet::new());
+        let mut fed_back = false;
+        wait_until(&format!("{g:?} shown to its end"), SOON, || {
+            let Some(s) = newest(&mut states) else {
+                return false;
+            };
+            if s.gesture_started == number && s.gesture_ended < number {
+                assert_eq!(s.playing_for, scenario, "{g:?}: {s:?}");
+                pages.insert(s.playing);
+                for (now, was) in s.present_position.iter().zip(&before) {
+                    moved = moved.max(now.abs_diff(*was));
+                }
+                // the limbic system's feedback comes during the last demonstration: it waits
+                if k == game.len() - 1 && !fed_back {
+                    fed_back = true;
+                    choices
+                        .publish(0, |a| {
+                            a.tick = 1;
+                            a.action_set = 1;
+                            a.gesture = 1;
+                        })
+                        .unwrap();
+                }
+            }
+            s.gesture_ended == number
+        });
+        assert!(moved > 30, "{g:?}: the servos moved {moved} steps at most");
+        assert_eq!(pages.len(), 1, "{g:?}: one page played: {pages:?}");
+    }
+    // then the feedback (a1's salute, the motor's gesture 1), asked for by the limbic system
+    let limbic = Requester::Limbic.id() as u8 + 1;
+    wait_until("the waiting feedback plays", SOON, || {
+        newest(&mut states).is_some_and(|s| s.playing == 2 && s.playing_for == limbic)
+    });
+    // a gesture the robot cannot show is over at once, without moving
+    shows
+        .publish(0, |r| {
+            r.request = 50;
+            r.gesture = Gesture::Looking.id();
+            r.requester = Requester::Scenario.id();
+        })
+        .unwrap();
+    wait_until("the refused request over", SOON, || {
+        newest(&mut states).is_some_and(|s| s.gesture_ended == 50 && s.gesture_started == 6)
+    });
+    stop(sup, bus);
+}
+
+#[test]
 fn bica_motor_lists_plays_and_draws_the_gestures() {
     let sys = System::new("motor-cli", "");
     let run = |args: &[&str]| {

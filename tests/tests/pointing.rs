@@ -1,13 +1,14 @@
 //! The robot points at a block it sees, through real processes under `bica run`: perception
 //! finds the table's blocks in the world's Kinect frames and gives each its place in the
-//! robot's torso frame; the test, standing in for the scenario manager (a later issue), asks
-//! the motor daemon to point at one of them (a `PointRequest`); the motor daemon moves the arm
+//! robot's torso frame; the test, as an operator, asks the motor daemon to point at one of them
+//! (a `PointRequest`); the motor daemon moves the arm
 //! on that side over the world's servo bus, and the arm's ray, from the servos' own readings,
 //! passes by the block's true centre (the world's truth), then the arm comes back.
 
 use std::time::{Duration, Instant};
 
 use bica_hw::pointing::{Arm, KinectMount};
+use bica_shm_types::task::Requester;
 use bica_shm_types::{PerceptFrame, PointRequest, ServoStates, WorldTruth};
 use bica_tests::{System, running};
 use glam::Vec3;
@@ -99,6 +100,7 @@ fn the_robot_points_at_a_block_it_sees_and_brings_its_arm_back() {
             r.request = 1;
             r.target_m = target.to_array();
             r.hold_ms = HOLD_MS;
+            r.requester = Requester::Operator.id();
         })
         .unwrap();
 

@@ -12,10 +12,32 @@
 //! The pointing gesture (thesis 3.3.2.2): a [`PointRequest`](bica_shm_types::PointRequest)'s
 //! target goes through the pointing regression ([`bica_hw::pointing`]) to the posture of the
 //! arm on the target's side; the arm's three servos move there from their readings on a
-//! minimum-jerk profile, hold it, and return to where they started. It obeys the same rules as
+//! minimum-jerk profile, hold it, and return to the goals they held before it. It obeys the same rules as
 //! the gestures: it starts only from servos read, its goals keep to the joint limits, the
-//! watchdog and the alarms stop it, and a newer choice or request replaces it. A target the
-//! regression did not learn is refused (counted, nothing moves).
+//! watchdog and the alarms stop it. A target the regression did not learn is refused (counted,
+//! nothing moves).
+//!
+//! ## Who moves the robot: the arbitration
+//! Three kinds of request reach the daemon, each naming who asked ([`Requester`]):
+//! - **feedback**: the limbic system's choice (an `ActionSelection`, after an answer);
+//! - **demonstrations**: a game's gesture shown to the child (a `GestureRequest`);
+//! - **pointing**: a `PointRequest`.
+//!
+//! The rule:
+//! 1. **A demonstration is never cut short.** Only the safety rules (the watchdog, the alarms)
+//!    stop one. Whatever is asked while it plays waits, and plays after it.
+//! 2. **A demonstration asked while feedback or pointing plays waits for it to end**, so the
+//!    child sees the reaction to their answer whole before the next trial's demonstration.
+//! 3. **Feedback and pointing replace each other**: a newer one asked while the other plays
+//!    cuts it (the robot's newest reaction wins), unless a demonstration is waiting, which goes
+//!    first.
+//! 4. Each kind waits in one place: a newer request of a kind replaces an older one of that
+//!    kind that has not started. The robot, once free, starts the request asked first. A
+//!    request that waited [`MAX_WAIT_NS`] is dropped: a reaction that late answers nothing.
+//!
+//! Every request dropped, replaced before it started, or refused is counted. The
+//! `ServoStates` frame says which `GestureRequest` started last and which one is over, so the
+//! scenario manager knows when its demonstration has been shown.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -25,6 +47,7 @@ use bica_hw::dynamixel::ax12;
 use bica_hw::dynamixel::protocol::ErrorBits;
 use bica_hw::pointing::{PointingModels, Posture};
 use bica_shm_types::servo::SERVO_COUNT;
+use bica_shm_types::task::{self, Requester};
 
 use crate::gestures::{self, Gesture};
 use crate::motion::{PlayError, Player, min_jerk};
@@ -39,6 +62,9 @@ pub const HOLD_SPEED: u16 = 100;
 /// How long a chosen gesture waits for the servos it moves to be read before it plays on
 /// those that have been.
 pub const START_WAIT_NS: u64 = 1_000_000_000;
+
+/// How long a request waits for the robot to be free before it is dropped.
+pub const MAX_WAIT_NS: u64 = 10_000_000_000;
 
 /// How long the arm holds a pointing posture when the request leaves it to the daemon.
 pub const POINT_HOLD_MS: u32 = 2000;
@@ -141,9 +167,45 @@ pub struct Inputs {
     pub heartbeat: bool,
     /// The newest action selection: its tick and gesture number.
     pub action: Option<(u64, u32)>,
-    /// The newest pointing request: its number, its target (torso frame, m) and how long to
-    /// hold (ms, 0 for [`POINT_HOLD_MS`]).
-    pub point: Option<(u64, [f32; 3], u32)>,
+    /// The newest pointing request.
+    pub point: Option<PointInput>,
+    /// The newest gesture (demonstration) request.
+    pub gesture: Option<GestureInput>,
+}
+
+/// A pointing request as the control takes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointInput {
+    /// Its number (0: none yet).
+    pub number: u64,
+    /// The target (torso frame, m).
+    pub target_m: [f32; 3],
+    /// How long to hold (ms, 0 for [`POINT_HOLD_MS`]).
+    pub hold_ms: u32,
+    /// Who asks, a [`Requester`] id.
+    pub requester: u32,
+}
+
+/// A gesture request as the control takes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GestureInput {
+    /// Its number (0: none yet).
+    pub number: u32,
+    /// The gesture, a person's gesture ([`task::Gesture`]) id.
+    pub gesture: u32,
+    /// Who asks, a [`Requester`] id.
+    pub requester: u32,
+}
+
+/// The three kinds of request, in [`Control`]'s waiting places' order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// The limbic system's choice.
+    Feedback = 0,
+    /// A `GestureRequest`.
+    Demonstration = 1,
+    /// A `PointRequest`.
+    Pointing = 2,
 }
 
 /// What one tick gives out.
@@ -155,6 +217,51 @@ pub struct Outputs {
     pub guard: Guard,
     /// The gesture playing (its number + 1), [`POINTING`] while pointing, 0 for none.
     pub playing: u8,
+    /// Who asked for what plays (or waits for its servos to be read), if anything does.
+    pub playing_for: Option<Requester>,
+    /// The last `GestureRequest` started (0: none yet) ...
+    pub gesture_started: u32,
+    /// ... and the last one over (played, stopped, refused or dropped).
+    pub gesture_ended: u32,
+    /// A request refused this tick, and why (for the daemon's fault count).
+    pub refused: Option<&'static str>,
+}
+
+/// Counts of the arbitration's refusals and drops, since start.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Arbitration {
+    /// Requests replaced by a newer one of their kind before they started.
+    pub superseded: u64,
+    /// Requests dropped after waiting [`MAX_WAIT_NS`], or by the safety rules while waiting.
+    pub dropped: u64,
+    /// Gesture requests for a gesture the robot cannot show, or from an unknown requester.
+    pub refused: u64,
+}
+
+/// What a waiting request will move.
+#[derive(Debug, Clone, Copy)]
+enum Move {
+    Gesture(Gesture),
+    Point { posture: Posture, hold_s: f64 },
+}
+
+/// A request waiting for the robot.
+#[derive(Debug, Clone, Copy)]
+struct Waiting {
+    what: Move,
+    requester: Requester,
+    /// Its number (a `GestureRequest`'s, for the states frame).
+    number: u32,
+    since_ns: u64,
+}
+
+/// What the robot is doing, and for whom.
+#[derive(Debug, Clone, Copy)]
+struct Active {
+    kind: Kind,
+    requester: Requester,
+    number: u32,
+    started_ns: u64,
 }
 
 /// A pointing gesture: out to the posture, hold, back.
@@ -212,6 +319,13 @@ pub struct Control {
     pending_point: Option<PendingPoint>,
     last_point: Option<u64>,
     points_refused: u64,
+    last_gesture: Option<u32>,
+    /// One waiting place per [`Kind`].
+    waiting: [Option<Waiting>; 3],
+    active: Option<Active>,
+    gesture_started: u32,
+    gesture_ended: u32,
+    arbitration: Arbitration,
 }
 
 impl Control {
@@ -255,7 +369,18 @@ impl Control {
             pending_point: None,
             last_point: None,
             points_refused: 0,
+            last_gesture: None,
+            waiting: [None; 3],
+            active: None,
+            gesture_started: 0,
+            gesture_ended: 0,
+            arbitration: Arbitration::default(),
         })
+    }
+
+    /// The arbitration's counts so far.
+    pub fn arbitration(&self) -> Arbitration {
+        self.arbitration
     }
 
     /// Points with `models` (checked against the robot's arm when they were loaded) instead of
@@ -296,6 +421,8 @@ impl Control {
         self.pending = None;
         self.point = None;
         self.pending_point = None;
+        self.drop_waiting();
+        self.end_active();
         self.in_gesture = [false; SERVO_COUNT];
         self.known = [false; SERVO_COUNT];
         self.torque_limit = [1023; SERVO_COUNT];
@@ -354,7 +481,10 @@ impl Control {
             return;
         }
         self.pending_point = None;
-        let from = idx.map(|i| self.seen.position[i]);
+        // from the goals the arm holds (each started at its servo's reading), not from the
+        // readings now: an arm held out sags a few steps under its weight, and coming back to
+        // the sagged reading would leave it lower after every pointing
+        let from = idx.map(|i| self.goal[i]);
         let step = from
             .iter()
             .zip(&p.posture.goals)
@@ -424,43 +554,64 @@ impl Control {
         if inputs.heartbeat {
             self.watchdog.fresh(now);
         }
+        let mut refused = None;
         if let Some((tick, gesture)) = inputs.action
             && self.last_action != Some(tick)
         {
             self.last_action = Some(tick);
             self.watchdog.fresh(now);
             if let Some(g) = Gesture::from_limbic(gesture) {
-                self.player = None;
-                self.point = None;
-                self.pending_point = None;
-                self.pending = Some(Pending {
-                    gesture: g,
-                    since_ns: now,
-                });
+                self.wait(Kind::Feedback, Move::Gesture(g), Requester::Limbic, 0, now);
             }
         }
-        if let Some((number, target, hold_ms)) = inputs.point
-            && number != 0
-            && self.last_point != Some(number)
+        if let Some(r) = inputs.gesture
+            && r.number != 0
+            && self.last_gesture != Some(r.number)
         {
-            self.last_point = Some(number);
+            self.last_gesture = Some(r.number);
             self.watchdog.fresh(now);
-            match self
+            let shown = task::Gesture::from_id(r.gesture).and_then(Gesture::demonstrating);
+            match (shown, Requester::from_id(r.requester)) {
+                (Some(g), Some(who)) => {
+                    self.wait(Kind::Demonstration, Move::Gesture(g), who, r.number, now)
+                }
+                (None, _) => {
+                    refused = Some("a gesture request for a gesture the robot cannot show");
+                    self.refuse_gesture(r.number);
+                }
+                (_, None) => {
+                    refused = Some("a gesture request from an unknown requester");
+                    self.refuse_gesture(r.number);
+                }
+            }
+        }
+        if let Some(p) = inputs.point
+            && p.number != 0
+            && self.last_point != Some(p.number)
+        {
+            self.last_point = Some(p.number);
+            self.watchdog.fresh(now);
+            let posture = self
                 .pointing
-                .posture(glam::Vec3::from_array(target), &self.robot)
-            {
-                Ok(posture) => {
-                    self.player = None;
-                    self.pending = None;
-                    self.point = None;
-                    let hold = if hold_ms == 0 { POINT_HOLD_MS } else { hold_ms };
-                    self.pending_point = Some(PendingPoint {
+                .posture(glam::Vec3::from_array(p.target_m), &self.robot);
+            match (posture, Requester::from_id(p.requester)) {
+                (Ok(posture), Some(who)) => {
+                    let hold = if p.hold_ms == 0 {
+                        POINT_HOLD_MS
+                    } else {
+                        p.hold_ms
+                    };
+                    let what = Move::Point {
                         posture,
                         hold_s: f64::from(hold) * 1e-3,
-                        since_ns: now,
-                    });
+                    };
+                    self.wait(Kind::Pointing, what, who, 0, now);
                 }
-                Err(_) => self.points_refused += 1,
+                (Err(_), _) => self.points_refused += 1,
+                (_, None) => {
+                    refused = Some("a pointing request from an unknown requester");
+                    self.points_refused += 1;
+                }
             }
         }
         // alarms
@@ -478,7 +629,9 @@ impl Control {
             self.pending = None;
             self.point = None;
             self.pending_point = None;
+            self.drop_waiting();
         }
+        self.arbitrate(now);
         self.start_pending(now);
         self.start_pending_point(now);
         if guard == Guard::Limp {
@@ -527,11 +680,144 @@ impl Control {
                 .filter(|_| self.player.is_some())
                 .map_or(0, |g| g as u8 + 1)
         };
+        if !self.busy() {
+            self.end_active();
+        }
         Outputs {
             command,
             guard,
             playing,
+            playing_for: self.active.map(|a| a.requester),
+            gesture_started: self.gesture_started,
+            gesture_ended: self.gesture_ended,
+            refused,
         }
+    }
+
+    /// Something plays, or waits for its servos to be read.
+    fn busy(&self) -> bool {
+        self.player.is_some()
+            || self.pending.is_some()
+            || self.point.is_some()
+            || self.pending_point.is_some()
+    }
+
+    /// Puts a request in its kind's waiting place (an older one there never started).
+    fn wait(&mut self, kind: Kind, what: Move, requester: Requester, number: u32, now: u64) {
+        let new = Waiting {
+            what,
+            requester,
+            number,
+            since_ns: now,
+        };
+        if let Some(old) = self.waiting[kind as usize].replace(new) {
+            self.arbitration.superseded += 1;
+            self.ended(kind, old.number);
+        }
+    }
+
+    /// A gesture request that will never play.
+    fn refuse_gesture(&mut self, number: u32) {
+        self.arbitration.refused += 1;
+        self.ended(Kind::Demonstration, number);
+    }
+
+    /// Notes a `GestureRequest` over.
+    fn ended(&mut self, kind: Kind, number: u32) {
+        if kind == Kind::Demonstration {
+            self.gesture_ended = number;
+        }
+    }
+
+    /// Drops every waiting request (the safety rules stopped the robot, or it changed).
+    fn drop_waiting(&mut self) {
+        for k in [Kind::Feedback, Kind::Demonstration, Kind::Pointing] {
+            if let Some(w) = self.waiting[k as usize].take() {
+                self.arbitration.dropped += 1;
+                self.ended(k, w.number);
+            }
+        }
+    }
+
+    /// What played is over.
+    fn end_active(&mut self) {
+        if let Some(a) = self.active.take() {
+            self.ended(a.kind, a.number);
+        }
+    }
+
+    /// Starts the waiting request the rule says is next, if any.
+    fn arbitrate(&mut self, now: u64) {
+        for k in [Kind::Feedback, Kind::Demonstration, Kind::Pointing] {
+            if let Some(w) = self.waiting[k as usize]
+                && now.saturating_sub(w.since_ns) >= MAX_WAIT_NS
+            {
+                self.waiting[k as usize] = None;
+                self.arbitration.dropped += 1;
+                self.ended(k, w.number);
+            }
+        }
+        if !self.busy() {
+            self.end_active();
+        }
+        let next = match self.active {
+            // free: the request asked first
+            None => [Kind::Feedback, Kind::Demonstration, Kind::Pointing]
+                .into_iter()
+                .filter_map(|k| self.waiting[k as usize].map(|w| (w.since_ns, k)))
+                .min_by_key(|&(since, k)| (since, k as u8))
+                .map(|(_, k)| k),
+            Some(a) if a.kind == Kind::Demonstration => None,
+            // feedback or pointing plays: a newer one asked since it started cuts it, unless a
+            // demonstration waits
+            Some(a) => {
+                if self.waiting[Kind::Demonstration as usize].is_some() {
+                    None
+                } else {
+                    [Kind::Feedback, Kind::Pointing]
+                        .into_iter()
+                        .filter_map(|k| self.waiting[k as usize].map(|w| (w.since_ns, k)))
+                        .filter(|&(since, _)| since >= a.started_ns)
+                        .max_by_key(|&(since, k)| (since, k as u8))
+                        .map(|(_, k)| k)
+                }
+            }
+        };
+        let Some(kind) = next else {
+            return;
+        };
+        let Some(w) = self.waiting[kind as usize].take() else {
+            return;
+        };
+        self.end_active();
+        self.player = None;
+        self.pending = None;
+        self.point = None;
+        self.pending_point = None;
+        match w.what {
+            Move::Gesture(gesture) => {
+                self.pending = Some(Pending {
+                    gesture,
+                    since_ns: now,
+                })
+            }
+            Move::Point { posture, hold_s } => {
+                self.pending_point = Some(PendingPoint {
+                    posture,
+                    hold_s,
+                    since_ns: now,
+                })
+            }
+        }
+        if kind == Kind::Demonstration {
+            self.gesture_started = w.number;
+        }
+        self.active = Some(Active {
+            kind,
+            requester: w.requester,
+            number: w.number,
+            started_ns: now,
+        });
     }
 }
 
@@ -541,6 +827,16 @@ mod tests {
     use bica_hw::dynamixel::virtual_servo::{SITTING, STANDING};
 
     const MS: u64 = 1_000_000;
+
+    /// A pointing request of the operator's: (number, target, hold ms).
+    fn pt((number, target_m, hold_ms): (u64, [f32; 3], u32)) -> PointInput {
+        PointInput {
+            number,
+            target_m,
+            hold_ms,
+            requester: Requester::Operator.id(),
+        }
+    }
 
     #[test]
     fn the_official_files_pages_replace_the_gestures_of_their_names() {
@@ -689,7 +985,7 @@ mod tests {
             seen: Some(seen(&SITTING, &some)),
             action: Some((1, Gesture::Salute as u32)),
             heartbeat: true,
-            point: None,
+            ..Inputs::default()
         });
         let mut playing_at = None;
         for k in 1..200u64 {
@@ -729,7 +1025,7 @@ mod tests {
                 seen: Some(seen(&pose, &all)),
                 heartbeat: true,
                 action: Some((1, Gesture::Clapping as u32)),
-                point: None,
+                ..Inputs::default()
             });
             goals.push(out.command.unwrap().goal[13]);
         }
@@ -815,7 +1111,7 @@ mod tests {
                 now_ns: (10 + 10 * k) * MS,
                 seen: Some(seen(&at, &all)),
                 heartbeat: true,
-                point: (k == 1).then_some(point),
+                point: (k == 1).then_some(pt(point)),
                 ..Inputs::default()
             });
             at = o.command.unwrap().goal;
@@ -888,7 +1184,7 @@ mod tests {
                 now_ns: (10 + 10 * k) * MS,
                 seen: Some(seen(&STANDING, &some)),
                 heartbeat: true,
-                point: Some((7, [1.0, -0.12, -0.17], 0)),
+                point: Some(pt((7, [1.0, -0.12, -0.17], 0))),
                 ..Inputs::default()
             });
             let cmd = out.command.unwrap();
@@ -909,8 +1205,252 @@ mod tests {
             seen: Some(seen(&STANDING, &all)),
             heartbeat: true,
             action: Some((9, Gesture::Clapping as u32)),
-            point: Some((1, [1.0, -0.12, -0.17], 2000)),
+            point: Some(pt((1, [1.0, -0.12, -0.17], 2000))),
+            ..Inputs::default()
         });
         assert_eq!(out.playing, Gesture::Clapping as u8 + 1);
+    }
+
+    /// A control on a robot whose 18 servos reach each goal at once, ticked every 10 ms.
+    struct Robot {
+        c: Control,
+        at: [u16; 18],
+        now_ns: u64,
+    }
+
+    impl Robot {
+        fn new() -> Self {
+            Self {
+                c: control(),
+                at: STANDING,
+                now_ns: 0,
+            }
+        }
+
+        /// One tick with `inputs` set by `with`.
+        fn tick(&mut self, with: impl FnOnce(&mut Inputs)) -> Outputs {
+            self.now_ns += 10 * MS;
+            let all: Vec<usize> = (1..=18).collect();
+            let mut inputs = Inputs {
+                now_ns: self.now_ns,
+                seen: Some(seen(&self.at, &all)),
+                heartbeat: true,
+                ..Inputs::default()
+            };
+            with(&mut inputs);
+            let out = self.c.tick(inputs);
+            self.at = out.command.unwrap().goal;
+            out
+        }
+
+        /// `n` ticks without new requests.
+        fn ticks(&mut self, n: usize) {
+            for _ in 0..n {
+                self.tick(|_| {});
+            }
+        }
+
+        /// Ticks until `until` holds of an output, at most `max` ticks; the outputs.
+        fn run(&mut self, max: usize, until: impl Fn(&Outputs) -> bool) -> Vec<Outputs> {
+            let mut outs = Vec::new();
+            for _ in 0..max {
+                let o = self.tick(|_| {});
+                let done = until(&o);
+                outs.push(o);
+                if done {
+                    return outs;
+                }
+            }
+            panic!("not within {max} ticks: last {:?}", outs.last());
+        }
+    }
+
+    fn show(number: u32, g: task::Gesture) -> GestureInput {
+        GestureInput {
+            number,
+            gesture: g.id(),
+            requester: Requester::Scenario.id(),
+        }
+    }
+
+    #[test]
+    fn every_game_gesture_is_shown_on_request_to_its_end() {
+        use task::Gesture as G;
+        let mut r = Robot::new();
+        for (n, (asked, page)) in [
+            (G::ShowChest, Gesture::ShowChest),
+            (G::ShowHead, Gesture::ShowHead),
+            (G::ShowLeg, Gesture::ShowLeg),
+            (G::ArmsUp, Gesture::ArmsUp),
+            (G::SitDown, Gesture::SitDown),
+            (G::StandUp, Gesture::StandUp),
+            (G::HideFace, Gesture::HideFace),
+            (G::ShowFace, Gesture::HideFace),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let number = n as u32 + 1;
+            let from = r.at;
+            let out = r.tick(|i| i.gesture = Some(show(number, asked)));
+            assert_eq!(out.gesture_started, number, "{asked:?}");
+            assert_eq!(out.playing_for, Some(Requester::Scenario));
+            let outs = r.run(1000, |o| o.gesture_ended == number);
+            let moved = outs
+                .iter()
+                .filter(|o| o.playing == page as u8 + 1)
+                .map(|o| {
+                    let g = o.command.unwrap().goal;
+                    (0..18).map(|i| g[i].abs_diff(from[i])).max().unwrap()
+                })
+                .max()
+                .unwrap_or(0);
+            assert!(moved > 40, "{asked:?} played its page: moved {moved}");
+            let last = outs.last().unwrap();
+            assert_eq!((last.playing, last.playing_for), (0, None), "{asked:?}");
+        }
+        assert_eq!(r.c.arbitration(), Arbitration::default());
+    }
+
+    #[test]
+    fn a_demonstration_is_never_cut_and_what_is_asked_meanwhile_plays_after_it() {
+        let mut r = Robot::new();
+        r.tick(|i| i.gesture = Some(show(5, task::Gesture::ArmsUp)));
+        r.ticks(30);
+        // feedback and a pointing request come during it: it plays on
+        let o = r.tick(|i| {
+            i.action = Some((1, Gesture::Clapping as u32));
+            i.point = Some(pt((1, [1.0, -0.12, -0.17], 500)));
+        });
+        assert_eq!(o.playing, Gesture::ArmsUp as u8 + 1);
+        let outs = r.run(1000, |o| o.gesture_ended == 5);
+        assert!(
+            outs.iter()
+                .all(|o| matches!(o.playing, 0 | 11) && o.gesture_started == 5),
+            "nothing else played during it"
+        );
+        // then the one asked first of the two: both came in one tick, feedback first; the
+        // pointing waits for it (it was asked before the feedback started)
+        let next = r.run(5, |o| o.playing != 0);
+        assert_eq!(next.last().unwrap().playing, Gesture::Clapping as u8 + 1);
+        assert_eq!(next.last().unwrap().playing_for, Some(Requester::Limbic));
+        let outs = r.run(1000, |o| o.playing == POINTING);
+        assert!(
+            outs[..outs.len() - 1]
+                .iter()
+                .all(|o| o.playing == Gesture::Clapping as u8 + 1 || o.playing == 0)
+        );
+        assert_eq!(outs.last().unwrap().playing_for, Some(Requester::Operator));
+        assert_eq!(r.c.arbitration(), Arbitration::default());
+    }
+
+    #[test]
+    fn a_demonstration_waits_for_the_feedback_under_way_then_cuts_nothing() {
+        let mut r = Robot::new();
+        r.tick(|i| i.action = Some((1, Gesture::OpeningTwoArms as u32)));
+        r.ticks(20);
+        let o = r.tick(|i| i.gesture = Some(show(9, task::Gesture::ShowHead)));
+        assert_eq!(
+            o.playing,
+            Gesture::OpeningTwoArms as u8 + 1,
+            "feedback plays on"
+        );
+        assert_eq!((o.gesture_started, o.gesture_ended), (0, 0));
+        let outs = r.run(1000, |o| o.gesture_started == 9);
+        assert!(
+            outs[..outs.len() - 1]
+                .iter()
+                .all(|o| o.playing != 0 || o.playing_for.is_none())
+        );
+        // a newer feedback during the demonstration waits too, and plays after it
+        r.tick(|i| i.action = Some((2, Gesture::Salute as u32)));
+        let outs = r.run(1000, |o| o.gesture_ended == 9);
+        assert!(outs.iter().all(|o| o.playing != Gesture::Salute as u8 + 1));
+        let next = r.run(5, |o| o.playing != 0);
+        assert_eq!(next.last().unwrap().playing, Gesture::Salute as u8 + 1);
+    }
+
+    #[test]
+    fn a_newer_feedback_cuts_the_feedback_under_way() {
+        let mut r = Robot::new();
+        r.tick(|i| i.action = Some((1, Gesture::ArmShake as u32)));
+        r.ticks(20);
+        let o = r.tick(|i| i.action = Some((2, Gesture::HideFace as u32)));
+        assert_eq!(o.playing, Gesture::HideFace as u8 + 1);
+    }
+
+    #[test]
+    fn a_gesture_the_robot_cannot_show_or_an_unknown_asker_is_refused_and_over_at_once() {
+        let mut r = Robot::new();
+        let o = r.tick(|i| i.gesture = Some(show(3, task::Gesture::Looking)));
+        assert_eq!((o.gesture_started, o.gesture_ended), (0, 3));
+        assert!(o.refused.unwrap().contains("cannot show"));
+        assert_eq!(o.playing, 0);
+        let o = r.tick(|i| {
+            i.gesture = Some(GestureInput {
+                requester: 77,
+                ..show(4, task::Gesture::ArmsUp)
+            })
+        });
+        assert_eq!((o.gesture_ended, o.playing), (4, 0));
+        assert!(o.refused.unwrap().contains("unknown requester"));
+        let o = r.tick(|i| i.gesture = Some(show(99, task::Gesture::Distracted)));
+        assert_eq!(o.gesture_ended, 99);
+        // an unknown gesture id too
+        let o = r.tick(|i| {
+            i.gesture = Some(GestureInput {
+                gesture: 1000,
+                ..show(100, task::Gesture::ArmsUp)
+            })
+        });
+        assert_eq!(o.gesture_ended, 100);
+        assert_eq!(r.c.arbitration().refused, 4);
+    }
+
+    #[test]
+    fn a_request_that_waits_too_long_is_dropped_and_over() {
+        let mut r = Robot::new();
+        // a pointing held 20 s; a demonstration waits behind it
+        r.tick(|i| i.point = Some(pt((1, [1.0, -0.12, -0.17], 20_000))));
+        r.tick(|i| i.gesture = Some(show(2, task::Gesture::ArmsUp)));
+        let waited = r.run(2000, |o| o.gesture_ended == 2);
+        let ticks = waited.len() as u64;
+        assert!(
+            (MAX_WAIT_NS / (10 * MS) - 2..=MAX_WAIT_NS / (10 * MS) + 2).contains(&ticks),
+            "dropped after {ticks} ticks"
+        );
+        assert!(
+            waited
+                .iter()
+                .all(|o| o.gesture_started == 0 && o.playing == POINTING)
+        );
+        assert_eq!(r.c.arbitration().dropped, 1);
+    }
+
+    #[test]
+    fn the_safety_rules_stop_a_demonstration_and_drop_what_waits() {
+        let lib = Arc::new(library(None).unwrap().0);
+        let settings = Settings {
+            period_ns: 10 * MS,
+            hold_after_ms: 300,
+            limp_after_ms: 0,
+            cool_torque: 512,
+        };
+        let mut r = Robot {
+            c: Control::new(Bioloid::embedded(), lib, settings, 0).unwrap(),
+            at: STANDING,
+            now_ns: 0,
+        };
+        r.tick(|i| i.gesture = Some(show(1, task::Gesture::ShowLeg)));
+        r.tick(|i| i.action = Some((1, Gesture::Salute as u32)));
+        // the limbic daemon's heartbeat stops: the watchdog holds, and both are over
+        let mut last = None;
+        for _ in 0..60 {
+            last = Some(r.tick(|i| i.heartbeat = false));
+        }
+        let o = last.unwrap();
+        assert_eq!(o.guard, Guard::Holding);
+        assert_eq!((o.gesture_started, o.gesture_ended, o.playing), (1, 1, 0));
+        assert_eq!(r.c.arbitration().dropped, 1, "the waiting feedback");
     }
 }

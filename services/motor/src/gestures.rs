@@ -17,6 +17,7 @@
 //! bends at the hips.
 
 use bica_hw::dynamixel::ax12;
+use bica_shm_types::task;
 
 use crate::mtn::{MotionFile, Page, SLOTS, Step};
 /// A gesture of the library.
@@ -95,6 +96,26 @@ impl Gesture {
     /// The gesture of the limbic system's number (its `Gesture as u32`, 0-6).
     pub fn from_limbic(n: u32) -> Option<Gesture> {
         Self::ALL.get(n as usize).copied().filter(|_| n < 7)
+    }
+
+    /// The page that shows a person's gesture (a game's demonstration), if the robot has one.
+    /// "Show face" is the hide-face page too: it ends with the hands away from the face, the
+    /// reveal of peek-a-boo. Pointing is a `PointRequest` (it needs a target); looking, idling
+    /// and being distracted are nothing the robot demonstrates.
+    pub fn demonstrating(g: task::Gesture) -> Option<Gesture> {
+        use task::Gesture as G;
+        Some(match g {
+            G::ArmsUp => Gesture::ArmsUp,
+            G::ShowChest => Gesture::ShowChest,
+            G::ShowHead => Gesture::ShowHead,
+            G::ShowLeg => Gesture::ShowLeg,
+            G::StandUp => Gesture::StandUp,
+            G::SitDown => Gesture::SitDown,
+            G::HideFace | G::ShowFace => Gesture::HideFace,
+            G::Clapping => Gesture::Clapping,
+            G::Salute => Gesture::Salute,
+            G::Pointing | G::Looking | G::Idle | G::Distracted => return None,
+        })
     }
 }
 

@@ -19,6 +19,11 @@
 //! checked against the robot description's arm; the embedded default otherwise), holds, and
 //! comes back ([`bica_motor::control`]).
 //!
+//! Demonstrations: a `GestureRequest` (stream `gesture_request`, `bica/motor/gesture`) asks
+//! for a game's gesture, which is never cut short; the rule between it, pointing and the
+//! limbic system's feedback is [`bica_motor::control`]'s. `ServoStates` says which request
+//! started and which is over.
+//!
 //! Options after `--` (`daemons.motor.args`): `--port PATH` (a USB2Dynamixel, `/dev/ttyUSB0`;
 //! default `virtual`: 18 virtual servos inside this process; `world`: the simulated world's
 //! servo bus, see below), `--baud N`, `--urdf FILE`, `--pointing FILE`,
@@ -53,13 +58,16 @@ use bica_hw::dynamixel::bus::BusConfig;
 use bica_hw::dynamixel::virtual_bus::{VirtualBus, VirtualBusConfig};
 use bica_hw::dynamixel::virtual_servo::parse_pose;
 use bica_hw::pointing::{Arm, EMBEDDED, PointingModels};
-use bica_motor::control::{self, Control, Inputs, Settings};
+use bica_motor::control::{self, Control, GestureInput, Inputs, PointInput, Settings};
 use bica_motor::safety::Guard;
 use bica_motor::servo_bus::{self, BusHealth, Command, PortName, Seen, ServoBus};
 use bica_runtime::clock::now_ns;
+use bica_runtime::faults::faults;
 use bica_runtime::{DaemonSpec, FramePublisher, FrameSubscriber, Task, Tick};
 use bica_shm_types::servo::SERVO_COUNT;
-use bica_shm_types::{ActionSelection, LimbicState, PointRequest, ServoStates, WorldStatus};
+use bica_shm_types::{
+    ActionSelection, GestureRequest, LimbicState, PointRequest, ServoStates, WorldStatus,
+};
 use clap::Parser;
 use crossbeam_queue::ArrayQueue;
 
@@ -114,6 +122,7 @@ struct Motor {
     control: Control,
     actions: FrameSubscriber<ActionSelection>,
     points: FrameSubscriber<PointRequest>,
+    gestures: FrameSubscriber<GestureRequest>,
     heartbeat: FrameSubscriber<LimbicState>,
     states: FramePublisher<ServoStates>,
     /// To the bus, with the epoch of the readings each was built on.
@@ -194,10 +203,26 @@ impl Task for Motor {
                 .map(|a| (a.payload().tick, a.payload().gesture)),
             point: self.points.latest()?.map(|p| {
                 let p = p.payload();
-                (p.request, p.target_m, p.hold_ms)
+                PointInput {
+                    number: p.request,
+                    target_m: p.target_m,
+                    hold_ms: p.hold_ms,
+                    requester: p.requester,
+                }
+            }),
+            gesture: self.gestures.latest()?.map(|g| {
+                let g = g.payload();
+                GestureInput {
+                    number: g.request,
+                    gesture: g.gesture,
+                    requester: g.requester,
+                }
             }),
         };
         let out = self.control.tick(inputs);
+        if let Some(why) = out.refused {
+            faults().refused_input(why);
+        }
         if let Some(c) = out.command {
             let _ = self.commands.force_push((self.epoch, c));
         }
@@ -223,6 +248,9 @@ impl Task for Motor {
             s.guard = guard;
             s.playing = out.playing;
             s.bus_errors = bus_errors;
+            s.gesture_started = out.gesture_started;
+            s.gesture_ended = out.gesture_ended;
+            s.playing_for = out.playing_for.map_or(0, |r| r.id() as u8 + 1);
         })?;
         Ok(())
     }
@@ -239,6 +267,9 @@ impl Drop for Motor {
             failures = self.health.failures.load(Ordering::Relaxed),
             reopens = self.health.reopens.load(Ordering::Relaxed),
             clamped = self.control.clamped(),
+            superseded = self.control.arbitration().superseded,
+            dropped = self.control.arbitration().dropped,
+            refused = self.control.arbitration().refused,
             "motor stopped"
         );
     }
@@ -366,6 +397,9 @@ fn main() -> ExitCode {
                 points: setup
                     .ipc
                     .subscriber(setup.config.stream("point_request")?)?,
+                gestures: setup
+                    .ipc
+                    .subscriber(setup.config.stream("gesture_request")?)?,
                 heartbeat: setup.ipc.subscriber(setup.config.stream("limbic_state")?)?,
                 states: setup.ipc.publisher(setup.config.stream("servo_states")?)?,
                 commands,

@@ -63,8 +63,9 @@ fn playing_and_stopping_a_walk_of_the_official_file_does_not_allocate() {
 
 #[test]
 fn the_control_loops_tick_does_not_allocate() {
-    use bica_motor::control::{self, Control, Inputs, Settings};
+    use bica_motor::control::{self, Control, GestureInput, Inputs, PointInput, Settings};
     use bica_motor::servo_bus::Seen;
+    use bica_shm_types::task::{Gesture, Requester};
     let lib = Arc::new(control::library(None).unwrap().0);
     let settings = Settings {
         period_ns: 10_000_000,
@@ -77,8 +78,9 @@ fn the_control_loops_tick_does_not_allocate() {
     let mut commands = 0;
     let n = allocations(|| {
         for k in 0..600u64 {
-            // the servos answer one by one, a gesture is chosen every 2 s, and a pointing
-            // request made every 1.5 s (left, right, out of reach by turns)
+            // the servos answer one by one, a gesture is chosen every 2 s, a pointing request
+            // made every 1.5 s (left, right, out of reach by turns), and a demonstration asked
+            // every 2.5 s (arms up, then a gesture the robot cannot show)
             if k < 18 {
                 seen.responded[k as usize] = 1;
                 seen.position[k as usize] = 300 + 10 * k as u16;
@@ -88,12 +90,18 @@ fn the_control_loops_tick_does_not_allocate() {
                 seen: Some(seen),
                 heartbeat: true,
                 action: Some((k / 200, (k / 200) as u32 % 7)),
-                point: Some((
-                    k / 150 + 1,
-                    [[1.0, 0.1, -0.17], [1.0, -0.1, -0.17], [-1.0, 0.0, 0.0]]
+                point: Some(PointInput {
+                    number: k / 150 + 1,
+                    target_m: [[1.0, 0.1, -0.17], [1.0, -0.1, -0.17], [-1.0, 0.0, 0.0]]
                         [(k / 150) as usize % 3],
-                    300,
-                )),
+                    hold_ms: 300,
+                    requester: Requester::Scenario.id(),
+                }),
+                gesture: Some(GestureInput {
+                    number: (k / 250 + 1) as u32,
+                    gesture: [Gesture::ArmsUp, Gesture::Idle][(k / 250) as usize % 2].id(),
+                    requester: Requester::Scenario.id(),
+                }),
             });
             commands += usize::from(out.command.is_some());
         }
