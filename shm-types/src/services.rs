@@ -25,6 +25,8 @@ pub const GESTURE_REQUEST: &str = "bica/motor/gesture";
 pub const SERVO_STATES: &str = "bica/motor/servo-states";
 /// Requests to a person from the scenario manager (or the teacher): what to do next.
 pub const TASK_REQUEST: &str = "bica/scenario/task";
+/// The scenario manager's state: the session's game, trial, phase and score.
+pub const SCENARIO_STATE: &str = "bica/scenario/state";
 /// The simulated world's truth behind each Kinect frame: for tests and scoring only.
 pub const WORLD_TRUTH: &str = "bica/world/truth";
 /// The simulated world's status: its servo port, the robot's falls.
@@ -49,6 +51,7 @@ pub const STREAMS: &[(&str, &str)] = &[
     ("point_request", POINT_REQUEST),
     ("gesture_request", GESTURE_REQUEST),
     ("task_request", TASK_REQUEST),
+    ("scenario_state", SCENARIO_STATE),
     ("world_truth", WORLD_TRUTH),
     ("world_status", WORLD_STATUS),
     ("health", HEALTH),

@@ -93,6 +93,15 @@ pub enum HistoryError {
     /// The path is a symbolic link (bica never follows one to a database).
     #[error("history {0}: a symbolic link, which bica does not follow")]
     Link(PathBuf),
+    /// The file, or its directory, is not its owner's alone: another user could read it or
+    /// change it under bica.
+    #[error("history {path}: {why}; bica keeps the history private to its owner")]
+    Exposed {
+        /// The file or directory.
+        path: PathBuf,
+        /// What is wrong.
+        why: String,
+    },
     /// Written by a newer build.
     #[error("history {path}: schema version {found}, this build reads up to {SCHEMA_VERSION}")]
     Newer {
@@ -112,6 +121,32 @@ pub enum HistoryError {
         /// Its id.
         id: i64,
     },
+}
+
+/// Refuses a file (or directory) that is not the effective user's, or that others may read or
+/// write (a directory: write).
+fn private(path: &Path, m: &std::fs::Metadata, dir: bool) -> Result<(), HistoryError> {
+    use std::os::unix::fs::MetadataExt;
+    let exposed = |why: String| HistoryError::Exposed {
+        path: path.to_owned(),
+        why,
+    };
+    let me = bica_os::process::effective_uid();
+    if m.uid() != me && !(dir && m.uid() == 0) {
+        return Err(exposed(format!(
+            "owned by uid {}, not by uid {me}",
+            m.uid()
+        )));
+    }
+    let open_to = if dir { 0o022 } else { 0o077 };
+    if m.mode() & open_to != 0 {
+        return Err(exposed(format!(
+            "mode {:o} lets other users {}",
+            m.mode() & 0o777,
+            if dir { "write in it" } else { "in" }
+        )));
+    }
+    Ok(())
 }
 
 /// A session as it starts.
@@ -253,8 +288,9 @@ impl History {
         if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
             return Err(HistoryError::Link(path.to_owned()));
         }
-        // made here, 0600 and not through a link, before SQLite opens it by name
-        std::fs::OpenOptions::new()
+        // made here, 0600 and not through a link, before SQLite opens it by name; one that was
+        // there already must be ours alone, in a directory no one else can write to
+        let f = std::fs::OpenOptions::new()
             .read(true)
             .write(true)
             .create(true)
@@ -263,6 +299,14 @@ impl History {
             .custom_flags(bica_os::fs::NO_FOLLOW | bica_os::fs::CLOSE_ON_EXEC)
             .open(path)
             .map_err(file)?;
+        private(path, &f.metadata().map_err(file)?, false)?;
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            let m = std::fs::metadata(dir).map_err(|source| HistoryError::File {
+                path: dir.to_owned(),
+                source,
+            })?;
+            private(dir, &m, true)?;
+        }
         // and SQLite too refuses a link put there since (the database's own name; its WAL
         // and shared-memory files sit beside it in the private directory)
         let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
@@ -408,6 +452,35 @@ impl History {
             });
         }
         Ok(())
+    }
+
+    /// The plan a session was started with (its TOML).
+    pub fn plan_of(&self, session: i64) -> Result<String, HistoryError> {
+        self.db
+            .query_row("SELECT plan FROM sessions WHERE id = ?1", [session], |r| {
+                r.get(0)
+            })
+            .optional()?
+            .ok_or(HistoryError::Missing {
+                what: "session",
+                id: session,
+            })
+    }
+
+    /// The highest `TaskRequest` number any trial recorded (a restarted daemon asks above it).
+    pub fn last_request(&self) -> Result<Option<u32>, HistoryError> {
+        Ok(self
+            .db
+            .query_row("SELECT MAX(request) FROM trials", [], |r| r.get(0))?)
+    }
+
+    /// How many trials of `game` are recorded.
+    pub fn trial_count(&self, game: i64) -> Result<u32, HistoryError> {
+        Ok(self
+            .db
+            .query_row("SELECT COUNT(*) FROM trials WHERE game = ?1", [game], |r| {
+                r.get(0)
+            })?)
     }
 
     /// The sessions still open (a daemon that restarts continues or closes them).

@@ -148,6 +148,30 @@ fn the_files_are_private_and_a_planted_link_is_refused() {
 }
 
 #[test]
+fn a_database_others_may_reach_is_refused_and_left_as_it_is() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("history.db");
+    drop(History::open(&path).unwrap());
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o644)).unwrap();
+    let e = History::open(&path).err().unwrap();
+    assert!(matches!(e, HistoryError::Exposed { .. }), "{e}");
+    assert!(e.to_string().contains("mode 644"), "{e}");
+    assert_eq!(
+        std::fs::metadata(&path).unwrap().permissions().mode() & 0o777,
+        0o644,
+        "not changed behind the owner's back"
+    );
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o600)).unwrap();
+    std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o777)).unwrap();
+    let e = History::open(&path).err().unwrap();
+    assert!(e.to_string().contains("write in it"), "{e}");
+    std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o700)).unwrap();
+    let h = History::open(&path).unwrap();
+    assert_eq!(h.last_request().unwrap(), None);
+}
+
+#[test]
 fn a_database_from_a_newer_build_is_refused_and_an_old_one_migrated() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("h.db");
@@ -156,6 +180,7 @@ fn a_database_from_a_newer_build_is_refused_and_an_old_one_migrated() {
         let db = Connection::open(&path).unwrap();
         db.pragma_update(None, "user_version", 0).unwrap();
     }
+    owner_only(&path);
     let h = History::open(&path).unwrap();
     assert_eq!(h.version().unwrap(), SCHEMA_VERSION);
     drop(h);
@@ -181,7 +206,14 @@ fn a_file_that_is_not_a_database_is_an_error() {
         b"this is not an SQLite file, just some text of some length",
     )
     .unwrap();
+    owner_only(&path);
     assert!(matches!(History::open(&path), Err(HistoryError::Sql(_))));
+}
+
+/// Makes a file written by the test its owner's alone, as the history requires.
+fn owner_only(path: &Path) {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o600)).unwrap();
 }
 
 /// The environment variable that turns [`writer_child`] into a writer.

@@ -249,6 +249,28 @@ impl Plan {
     pub fn trials(&self) -> u32 {
         self.games.iter().map(|g| g.trials).sum()
     }
+
+    /// The whole plan as TOML, every key written: what the history keeps with a session, so
+    /// a restarted daemon continues it on the plan it began with, whatever the files say now.
+    pub fn to_toml(&self) -> String {
+        let mut out = format!(
+            "participant = \"{}\"\ngroup = \"{}\"\nasker = \"{}\"\ngap_ms = {}\n",
+            self.participant,
+            self.group.name(),
+            self.asker.name(),
+            self.gap_ms
+        );
+        for g in &self.games {
+            out.push_str(&format!(
+                "\n[[games]]\ngame = \"{}\"\ntrials = {}\ntimeout_ms = {}\nrole = \"{}\"\n",
+                g.game.name(),
+                g.trials,
+                g.timeout_ms,
+                g.role.name()
+            ));
+        }
+        out
+    }
 }
 
 fn in_range(v: u32, r: &std::ops::RangeInclusive<u32>) -> Result<(), String> {
@@ -416,6 +438,23 @@ mod tests {
         let why = parse(e.clone().over("t", "gap_ms = -5\n"));
         assert!(why.contains("gap_ms"), "{why}");
         parse(e.clone().over("t", "not toml at all = = \n"));
+    }
+
+    #[test]
+    fn a_plan_written_out_reads_back_the_same() {
+        let plan = Plan::embedded()
+            .over(
+                "test",
+                "participant = \"kid_7\"\ngroup = \"adhd\"\nasker = \"teacher\"\ngap_ms = 0\n\
+                 [[games]]\ngame = \"just-imitate\"\ntrials = 3\nrole = \"observer\"\n",
+            )
+            .unwrap();
+        let text = plan.to_toml();
+        assert_eq!(Plan::from_toml("written", &text).unwrap(), plan, "{text}");
+        assert_eq!(
+            Plan::from_toml("written", &Plan::embedded().to_toml()).unwrap(),
+            Plan::embedded()
+        );
     }
 
     #[test]

@@ -2,24 +2,36 @@
 //! for one of the game's gestures, waited for until perception answers it (with the gesture
 //! made, or a time-out), scored, then the gap, then the next.
 //!
-//! A trial asks for the next of its game's [`Game::asked`] gestures.
+//! A trial asks for the next of its game's [`Game::asked`] gestures. Where the robot is the
+//! game's demonstrator, it first shows the gesture ([`Step::Demonstrate`]); the request is made
+//! once the motor daemon says the demonstration is over (or after [`DEMONSTRATION_WAIT_MS`]),
+//! so the response time counts from the end of the showing. Stand-up sit-down is never
+//! demonstrated: the thesis's robot gives those commands by voice (4.3), and a Bioloid that
+//! sits down and stands up at every trial risks a fall for nothing the child needs to see.
 //!
-//! Pure logic, driven by the daemon's ticks: [`Runner::tick`] takes the time and the newest
-//! percept and says what to do. Perception decides when a request has timed out (it sees the
-//! frames); should no answer come at all (perception down), the runner scores the trial a
-//! time-out itself once [`NO_ANSWER_GRACE_MS`] past the request's own time-out, and says so.
-//!
-//! Still to come (issue 15): the robot's demonstration before a request, the limbic system's
-//! reaction after it, and the voice.
+//! Pure logic, driven by the daemon's ticks: [`Runner::tick`] takes the time, the newest
+//! percept and whether the demonstration is over, and says what to do. Perception decides when
+//! a request has timed out (it sees the frames); should no answer come at all (perception
+//! down), the runner scores the trial a time-out itself once [`NO_ANSWER_GRACE_MS`] past the
+//! request's own time-out, and says so.
 
 use bica_shm_types::PerceptFrame;
 use bica_shm_types::task::{Asker, Game, Gesture};
 
-use crate::plan::Plan;
+use crate::plan::{Plan, Role};
 use crate::trial::{BadAnswer, Scored, score};
 
 /// How long past a request's time-out the runner waits for perception's answer.
 pub const NO_ANSWER_GRACE_MS: u32 = 2_000;
+/// How long the runner waits for the motor daemon to say a demonstration is over before it
+/// asks anyway (a gesture takes 2-5 s; the motor daemon drops a request it could not start in
+/// 10 s).
+pub const DEMONSTRATION_WAIT_MS: u32 = 20_000;
+
+/// Whether the robot shows `game`'s gestures when it is the demonstrator.
+pub fn demonstrates(game: Game) -> bool {
+    game != Game::StandUpSitDown
+}
 
 /// A request to make.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -38,6 +50,17 @@ pub struct Ask {
     pub timeout_ms: u32,
     /// Who asks.
     pub asker: Asker,
+    /// The robot's role in the game.
+    pub role: Role,
+}
+
+/// What a tick sees.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Seen<'a> {
+    /// The newest percept, if any.
+    pub percept: Option<&'a PerceptFrame>,
+    /// The motor daemon says the demonstration asked for is over.
+    pub shown: bool,
 }
 
 /// What a tick asks of the daemon.
@@ -45,6 +68,9 @@ pub struct Ask {
 pub enum Step {
     /// Nothing new.
     Wait,
+    /// Ask the motor daemon to show this trial's gesture (a `GestureRequest` numbered as the
+    /// request to come).
+    Demonstrate(Ask),
     /// Publish this request (at the tick's time).
     Ask(Ask),
     /// A trial ended.
@@ -66,6 +92,8 @@ pub enum Step {
 enum Phase {
     /// The next request is due at this time.
     Before(u64),
+    /// The robot shows the gesture, since `since_ns`.
+    Showing { ask: Ask, since_ns: u64 },
     /// A request stands since `since_ns`.
     Waiting { ask: Ask, since_ns: u64 },
     /// Played out.
@@ -86,13 +114,57 @@ impl Runner {
     /// A session of `plan` starting at `now_ns`, its requests numbered from `first_request`
     /// (above any number used before, so perception never confuses an old answer for a new).
     pub fn new(plan: Plan, first_request: u32, now_ns: u64) -> Self {
-        Self {
+        Self::resume(plan, 0, 0, first_request, now_ns)
+    }
+
+    /// A session of `plan` continued at game `game`, trial `trial` (the trials before it are
+    /// played), its next request due at `now_ns`; a place past a game's end is the next game's
+    /// start, and one past the plan's end is the end.
+    pub fn resume(plan: Plan, game: usize, trial: u32, first_request: u32, now_ns: u64) -> Self {
+        let mut r = Self {
             plan,
-            game: 0,
-            trial: 0,
+            game,
+            trial,
             next_request: first_request.max(1),
             phase: Phase::Before(now_ns),
+        };
+        while r
+            .plan
+            .games
+            .get(r.game)
+            .is_some_and(|g| r.trial >= g.trials)
+        {
+            r.game += 1;
+            r.trial = 0;
         }
+        if r.game >= r.plan.games.len() {
+            r.phase = Phase::Done;
+        }
+        r
+    }
+
+    /// Where the session is: the game's index in the plan and the trial in it (past the last
+    /// game when done).
+    pub fn place(&self) -> (usize, u32) {
+        (self.game, self.trial)
+    }
+
+    /// The trial under way (shown or asked), if one is.
+    pub fn current(&self) -> Option<Ask> {
+        match self.phase {
+            Phase::Showing { ask, .. } | Phase::Waiting { ask, .. } => Some(ask),
+            _ => None,
+        }
+    }
+
+    /// Whether the robot is showing a gesture.
+    pub fn showing(&self) -> bool {
+        matches!(self.phase, Phase::Showing { .. })
+    }
+
+    /// Whether the plan is played to its end.
+    pub fn done(&self) -> bool {
+        self.phase == Phase::Done
     }
 
     /// The plan played.
@@ -108,8 +180,8 @@ impl Runner {
         }
     }
 
-    /// One tick at `now_ns` with the newest percept.
-    pub fn tick(&mut self, now_ns: u64, percept: Option<&PerceptFrame>) -> Step {
+    /// One tick at `now_ns` with what it sees.
+    pub fn tick(&mut self, now_ns: u64, seen: Seen) -> Step {
         match self.phase {
             Phase::Done => Step::Done,
             Phase::Before(due) if now_ns < due => Step::Wait,
@@ -127,16 +199,28 @@ impl Runner {
                     gesture: list[self.trial as usize % list.len()],
                     timeout_ms: g.timeout_ms,
                     asker: self.plan.asker,
+                    role: g.role,
                 };
                 self.next_request = self.next_request.wrapping_add(1).max(1);
-                self.phase = Phase::Waiting {
-                    ask,
-                    since_ns: now_ns,
-                };
-                Step::Ask(ask)
+                if g.role == Role::Demonstrator && demonstrates(g.game) {
+                    self.phase = Phase::Showing {
+                        ask,
+                        since_ns: now_ns,
+                    };
+                    return Step::Demonstrate(ask);
+                }
+                self.ask(ask, now_ns)
+            }
+            Phase::Showing { ask, since_ns } => {
+                let waited = now_ns.saturating_sub(since_ns);
+                if seen.shown || waited >= u64::from(DEMONSTRATION_WAIT_MS) * 1_000_000 {
+                    self.ask(ask, now_ns)
+                } else {
+                    Step::Wait
+                }
             }
             Phase::Waiting { ask, since_ns } => {
-                let answer = percept.map(|p| score(p, ask.request, ask.gesture));
+                let answer = seen.percept.map(|p| score(p, ask.request, ask.gesture));
                 let (scored, perceived) = match answer {
                     Some(Err(bad)) => return Step::Refused(bad),
                     Some(Ok(Some(s))) => (s, true),
@@ -156,6 +240,14 @@ impl Runner {
                 }
             }
         }
+    }
+
+    fn ask(&mut self, ask: Ask, now_ns: u64) -> Step {
+        self.phase = Phase::Waiting {
+            ask,
+            since_ns: now_ns,
+        };
+        Step::Ask(ask)
     }
 
     /// On to the next trial, or game, after the gap.
@@ -191,7 +283,8 @@ mod tests {
             .over(
                 "test",
                 "gap_ms = 500\n[[games]]\ngame = \"peek-a-boo\"\ntrials = 3\ntimeout_ms = 4000\n\
-                 [[games]]\ngame = \"learn-our-body\"\ntrials = 1\n",
+                 role = \"observer\"\n[[games]]\ngame = \"learn-our-body\"\ntrials = 1\n\
+                 role = \"observer\"\n",
             )
             .unwrap()
     }
@@ -207,8 +300,15 @@ mod tests {
         p
     }
 
+    fn heard(p: &PerceptFrame) -> Seen<'_> {
+        Seen {
+            percept: Some(p),
+            shown: false,
+        }
+    }
+
     fn ask(r: &mut Runner, now: u64) -> Ask {
-        match r.tick(now, None) {
+        match r.tick(now, Seen::default()) {
             Step::Ask(a) => a,
             other => panic!("no request at {now}: {other:?}"),
         }
@@ -228,9 +328,9 @@ mod tests {
         // an old answer (request 40) carried by the percept is not this trial's
         let mut old = answer(&a, Some(Gesture::HideFace));
         old.answer_request = 40;
-        assert_eq!(r.tick(100 * MS, Some(&old)), Step::Wait);
+        assert_eq!(r.tick(100 * MS, heard(&old)), Step::Wait);
         // answered right
-        let s = r.tick(2_000 * MS, Some(&answer(&a, Some(Gesture::HideFace))));
+        let s = r.tick(2_000 * MS, heard(&answer(&a, Some(Gesture::HideFace))));
         assert!(
             matches!(
                 s,
@@ -243,11 +343,11 @@ mod tests {
             "{s:?}"
         );
         // the gap: nothing until 500 ms later, then the next gesture
-        assert_eq!(r.tick(2_499 * MS, None), Step::Wait);
+        assert_eq!(r.tick(2_499 * MS, Seen::default()), Step::Wait);
         let b = ask(&mut r, 2_500 * MS);
         assert_eq!((b.request, b.trial, b.gesture), (42, 1, Gesture::ShowFace));
         // perception's time-out
-        let s = r.tick(7_000 * MS, Some(&answer(&b, None)));
+        let s = r.tick(7_000 * MS, heard(&answer(&b, None)));
         assert!(matches!(
             s,
             Step::Scored {
@@ -259,7 +359,7 @@ mod tests {
         // a wrong gesture
         let c = ask(&mut r, 7_500 * MS);
         assert_eq!((c.trial, c.gesture), (2, Gesture::HideFace));
-        let s = r.tick(8_000 * MS, Some(&answer(&c, Some(Gesture::Clapping))));
+        let s = r.tick(8_000 * MS, heard(&answer(&c, Some(Gesture::Clapping))));
         assert!(matches!(
             s,
             Step::Scored {
@@ -275,8 +375,8 @@ mod tests {
         );
         // no answer ever: scored a time-out by the runner, past the grace
         let limit = 8_500 * MS + u64::from(d.timeout_ms + NO_ANSWER_GRACE_MS) * MS;
-        assert_eq!(r.tick(limit - 1, None), Step::Wait);
-        let s = r.tick(limit, None);
+        assert_eq!(r.tick(limit - 1, Seen::default()), Step::Wait);
+        let s = r.tick(limit, Seen::default());
         assert!(matches!(
             s,
             Step::Scored {
@@ -285,7 +385,7 @@ mod tests {
                 ..
             }
         ));
-        assert_eq!(r.tick(limit + 10_000 * MS, None), Step::Done);
+        assert_eq!(r.tick(limit + 10_000 * MS, Seen::default()), Step::Done);
         assert_eq!(r.standing(), None);
     }
 
@@ -296,11 +396,69 @@ mod tests {
         let mut bad = answer(&a, Some(Gesture::HideFace));
         bad.answer_asked = Gesture::ArmsUp.id();
         assert!(matches!(
-            r.tick(MS, Some(&bad)),
+            r.tick(MS, heard(&bad)),
             Step::Refused(BadAnswer::Asked { .. })
         ));
         assert_eq!(r.standing(), Some(a));
-        let s = r.tick(2 * MS, Some(&answer(&a, Some(Gesture::HideFace))));
+        let s = r.tick(2 * MS, heard(&answer(&a, Some(Gesture::HideFace))));
         assert!(matches!(s, Step::Scored { .. }));
+    }
+
+    #[test]
+    fn a_demonstrator_shows_the_gesture_before_asking_and_never_in_stand_up_sit_down() {
+        let plan = Plan::embedded()
+            .over(
+                "test",
+                "gap_ms = 0\n[[games]]\ngame = \"just-imitate\"\ntrials = 1\n\
+                 [[games]]\ngame = \"stand-up-sit-down\"\ntrials = 1\n",
+            )
+            .unwrap();
+        let mut r = Runner::new(plan.clone(), 1, 0);
+        let shown = match r.tick(0, Seen::default()) {
+            Step::Demonstrate(a) => a,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(
+            (shown.gesture, shown.role),
+            (Gesture::ArmsUp, Role::Demonstrator)
+        );
+        assert!(r.showing());
+        assert_eq!(r.standing(), None, "no request while the robot shows");
+        assert_eq!(r.tick(3_000 * MS, Seen::default()), Step::Wait);
+        // the motor daemon says it is over: the request, numbered as the demonstration
+        let done = Seen {
+            percept: None,
+            shown: true,
+        };
+        assert_eq!(r.tick(3_500 * MS, done), Step::Ask(shown));
+        let s = r.tick(5_000 * MS, heard(&answer(&shown, Some(Gesture::ArmsUp))));
+        assert!(matches!(s, Step::Scored { .. }), "{s:?}");
+        // stand-up sit-down: asked at once
+        let b = ask(&mut r, 5_000 * MS);
+        assert_eq!((b.game, b.request), (Game::StandUpSitDown, 2));
+        // a demonstration the motor daemon never confirms: asked after the wait
+        let mut r = Runner::new(plan, 1, 0);
+        assert!(matches!(r.tick(0, Seen::default()), Step::Demonstrate(_)));
+        let wait = u64::from(DEMONSTRATION_WAIT_MS) * MS;
+        assert_eq!(r.tick(wait - 1, Seen::default()), Step::Wait);
+        assert!(matches!(r.tick(wait, Seen::default()), Step::Ask(_)));
+    }
+
+    #[test]
+    fn a_resumed_session_continues_at_its_place_and_past_the_end_is_done() {
+        let mut r = Runner::resume(plan(), 0, 2, 90, 0);
+        let a = ask(&mut r, 0);
+        // trial 2 of peek-a-boo asks its gestures' third in turn
+        assert_eq!(
+            (a.request, a.game, a.trial, a.gesture),
+            (90, Game::PeekABoo, 2, Gesture::HideFace)
+        );
+        // a place at a game's end is the next game's start
+        let mut r = Runner::resume(plan(), 0, 3, 5, 0);
+        assert_eq!(r.place(), (1, 0));
+        assert_eq!(ask(&mut r, 0).game, Game::LearnOurBody);
+        let mut r = Runner::resume(plan(), 1, 1, 5, 0);
+        assert!(r.done());
+        assert_eq!(r.tick(0, Seen::default()), Step::Done);
     }
 }

@@ -1,0 +1,100 @@
+//! What the scenario manager publishes about the session it plays (thesis 4.3, Appendix A):
+//! where it is, what it waits for, and the score so far. The therapist's view and `bica run`'s
+//! progress line read it.
+
+use bytemuck::{Pod, Zeroable};
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::header::FrameHeader;
+
+/// Where a trial is (Appendix A's loop).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Not playing yet (the session is being opened).
+    Starting = 0,
+    /// The robot shows the gesture (a demonstration).
+    Demonstrating = 1,
+    /// The request stands: waiting for the gesture or the time-out.
+    Waiting = 2,
+    /// Scored: waiting for the limbic system's reaction to the answer.
+    Reacting = 3,
+    /// Between trials.
+    Gap = 4,
+    /// Played to its end.
+    Done = 5,
+}
+
+impl Phase {
+    /// Every phase, by its number.
+    pub const ALL: [Phase; 6] = [
+        Phase::Starting,
+        Phase::Demonstrating,
+        Phase::Waiting,
+        Phase::Reacting,
+        Phase::Gap,
+        Phase::Done,
+    ];
+
+    /// The phase of a number, if it is one.
+    pub fn from_id(n: u32) -> Option<Phase> {
+        Self::ALL.get(n as usize).copied()
+    }
+
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Starting => "starting",
+            Phase::Demonstrating => "demonstrating",
+            Phase::Waiting => "waiting",
+            Phase::Reacting => "reacting",
+            Phase::Gap => "gap",
+            Phase::Done => "done",
+        }
+    }
+}
+
+/// The session's state, published every scenario tick.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("bica.ScenarioState")]
+pub struct ScenarioState {
+    /// The common header.
+    pub header: FrameHeader,
+    /// The session's id in the interaction history.
+    pub session: u64,
+    /// The standing or last `TaskRequest`'s number (0: none yet).
+    pub request: u32,
+    /// A [`Phase`] id.
+    pub phase: u32,
+    /// The game being played, a `task::Game` id, and its place in the plan (from 0).
+    pub game: u32,
+    /// See `game`.
+    pub game_index: u32,
+    /// The trial within the game (from 0), and the game's trials.
+    pub trial: u32,
+    /// See `trial`.
+    pub game_trials: u32,
+    /// The robot's role in the game: 0 demonstrator, 1 observer.
+    pub role: u32,
+    /// The gesture asked (a `task::Gesture` id).
+    pub asked: u32,
+    /// Trials scored so far in the session: correct ...
+    pub correct: u32,
+    /// ... incorrect ...
+    pub incorrect: u32,
+    /// ... and timed out.
+    pub timeouts: u32,
+    /// Trials in the whole plan.
+    pub session_trials: u32,
+    /// Trials the history has committed to disk.
+    pub recorded: u32,
+    /// Trials waiting to be written (the writer is behind).
+    pub backlog: u32,
+    /// Trials recorded without the limbic system's snapshot (it did not react in time).
+    pub without_limbic: u32,
+    /// The last trial's outcome: 0 none yet, 1 correct, 2 incorrect, 3 time-out.
+    pub last_outcome: u32,
+}
+crate::impl_frame!(ScenarioState, "bica.ScenarioState", 1);
+crate::assert_frame_size!(ScenarioState, 32 + 8 + 16 * 4);
