@@ -5,6 +5,8 @@
 
 #![forbid(unsafe_code)]
 
+pub mod session;
+
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};

@@ -14,6 +14,7 @@ use iceoryx2::prelude::*;
 
 const CONFIG: &str = "[supervisor]\nstatus_interval_ms = 200\n\
 [daemons.kinect]\nenabled = false\n\
+[daemons.scenario]\nenabled = false\n\
 [daemons.perception]\nbinary = \"@FIXTURE@\"\nperiod_us = 33333\n\
 args = [\"--percepts\", \"--answer-every-ms\", \"400\"]\n\
 [daemons.limbic]\nafter = [\"perception\"]\nargs = [\"--save-every-s\", \"1\"]\n";

@@ -22,7 +22,7 @@ fn config_with(port: &str, hold_ms: u64, limp_ms: u64, extra_args: &str) -> Stri
         "[supervisor]\nstatus_interval_ms = 200\n\
          [daemons.kinect]\nenabled = false\n\
          [daemons.limbic]\nenabled = false\n\
-         [daemons.perception]\nenabled = false\n\
+         [daemons.perception]\nenabled = false\n[daemons.scenario]\nenabled = false\n\
          [daemons.motor]\nperiod_us = 10000\n\
          args = [\"--port\", \"{port}\", \"--hold-after-ms\", \"{hold_ms}\", \"--limp-after-ms\", \"{limp_ms}\"{extra_args}]\n"
     )

@@ -21,7 +21,7 @@ fn config(extra_args: &str) -> String {
          [daemons.kinect]\nenabled = false\n\
          [daemons.world]\nenabled = false\n\
          [daemons.limbic]\nenabled = false\n\
-         [daemons.perception]\nenabled = false\n\
+         [daemons.perception]\nenabled = false\n[daemons.scenario]\nenabled = false\n\
          [daemons.motor]\nperiod_us = 10000\n\
          args = [\"--port\", \"world\", \"--hold-after-ms\", \"5000\", \"--limp-after-ms\", \"0\"{extra_args}]\n"
     )

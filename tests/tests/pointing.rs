@@ -41,6 +41,7 @@ fn the_robot_points_at_a_block_it_sees_and_brings_its_arm_back() {
         "pointing",
         "[supervisor]\nstatus_interval_ms = 200\n\
          [daemons.world]\nargs = [\"--seed\", \"12\"]\n\
+         [daemons.scenario]\nenabled = false\n\
          [daemons.motor]\nargs = [\"--port\", \"world\", \"--limp-after-ms\", \"0\"]\n",
     );
     let ipc = sys.ipc("test");

@@ -10,8 +10,10 @@ use bica_tests::{SOON, System, alive, daemon_in, signal, wait_until};
 /// Status lines five times a second, so tests notice states quickly.
 /// Fast status lines, and the Kinect daemon's test pattern instead of the world: these tests are
 /// about supervision, and the test pattern is the lightest daemon there is.
+/// Kinect's test pattern instead of the world, and no session played.
 const FAST: &str = "[supervisor]\nstatus_interval_ms = 200\n\
-                    [daemons.kinect]\nenabled = true\n[daemons.world]\nenabled = false\n";
+                    [daemons.kinect]\nenabled = true\n[daemons.world]\nenabled = false\n\
+                    [daemons.scenario]\nenabled = false\n";
 /// The motor daemon on servos of its own (there is no world to give it a port).
 const VIRTUAL_MOTOR: &str = "[daemons.motor]\nargs = [\"--port\", \"virtual\"]\n";
 /// Perception left out where a test supervises other daemons (it would only see the pattern).

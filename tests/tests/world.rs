@@ -166,7 +166,11 @@ fn assert_a_real_view(f: &KinectFrame) {
 
 #[test]
 fn bica_run_runs_the_world_and_the_motor_daemon_holds_the_standing_robot() {
-    let sys = System::new("world-default", "[supervisor]\nstatus_interval_ms = 200\n");
+    // no session: nothing but the motor daemon's hold moves the robot
+    let sys = System::new(
+        "world-default",
+        "[supervisor]\nstatus_interval_ms = 200\n[daemons.scenario]\nenabled = false\n",
+    );
     let ipc = sys.ipc("test");
     let mut frames = sys.subscriber::<KinectFrame>(&ipc, "kinect");
     let mut status = sys.subscriber::<WorldStatus>(&ipc, "world_status");
@@ -200,7 +204,7 @@ fn a_robot_that_starts_sitting_stays_sitting_through_the_motor_start() {
         "[supervisor]\nstatus_interval_ms = 200\n\
          [daemons.world]\nargs = [\"--pose\", \"sitting\"]\n\
          [daemons.limbic]\nenabled = false\n\
-         [daemons.perception]\nenabled = false\n",
+         [daemons.perception]\nenabled = false\n[daemons.scenario]\nenabled = false\n",
     );
     let ipc = sys.ipc("test");
     let mut status = sys.subscriber::<WorldStatus>(&ipc, "world_status");
@@ -217,7 +221,7 @@ fn the_child_answers_a_request_and_the_truth_says_so() {
         "world-request",
         "[supervisor]\nstatus_interval_ms = 200\n\
          [daemons.limbic]\nenabled = false\n\
-         [daemons.perception]\nenabled = false\n\
+         [daemons.perception]\nenabled = false\n[daemons.scenario]\nenabled = false\n\
          [daemons.motor]\nenabled = false\n",
     );
     let ipc = sys.ipc("test");

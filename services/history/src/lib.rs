@@ -74,6 +74,11 @@ const MIGRATIONS: &[&str] = &[
          gesture TEXT NOT NULL,
          rew_bg REAL NOT NULL
      );",
+    // 2: whether the robot demonstrated the gesture before asking (NULL: it does not in that
+    // game or role; 0: it was asked to and did not); the last request number a session asked,
+    // recorded when asked (a trial is recorded only when it ends)
+    "ALTER TABLE trials ADD COLUMN shown INTEGER CHECK (shown IN (0, 1));
+     ALTER TABLE sessions ADD COLUMN last_request INTEGER;",
 ];
 
 /// The schema version this build writes.
@@ -217,6 +222,8 @@ pub struct Trial {
     pub asked: String,
     /// When it was asked (ns).
     pub requested_ns: u64,
+    /// Whether the robot showed the gesture first (`None`: it does not in that game or role).
+    pub shown: Option<bool>,
     /// The response time (s), `None` at a time-out.
     pub response_s: Option<f64>,
     /// The gesture recognised, `None` at a time-out.
@@ -392,8 +399,8 @@ impl History {
         }
         tx.execute(
             "INSERT INTO trials (game, ordinal, request, asked, requested_ns, response_s,
-                                 recognised, gesture_error, tf, outcome)
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
+                                 recognised, gesture_error, tf, outcome, shown)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
             params![
                 game,
                 t.ordinal,
@@ -404,7 +411,8 @@ impl History {
                 t.recognised,
                 t.gesture_error,
                 t.tf,
-                t.outcome.name()
+                t.outcome.name(),
+                t.shown
             ],
         )?;
         let trial = tx.last_insert_rowid();
@@ -454,6 +462,13 @@ impl History {
         Ok(())
     }
 
+    /// SQLite's integrity check of the whole file: `ok`, or what is damaged.
+    pub fn integrity(&self) -> Result<String, HistoryError> {
+        Ok(self
+            .db
+            .query_row("PRAGMA integrity_check", [], |r| r.get(0))?)
+    }
+
     /// The plan a session was started with (its TOML).
     pub fn plan_of(&self, session: i64) -> Result<String, HistoryError> {
         self.db
@@ -467,11 +482,31 @@ impl History {
             })
     }
 
-    /// The highest `TaskRequest` number any trial recorded (a restarted daemon asks above it).
+    /// The highest `TaskRequest` number any trial or session recorded (a restarted daemon
+    /// asks above it).
     pub fn last_request(&self) -> Result<Option<u32>, HistoryError> {
-        Ok(self
-            .db
-            .query_row("SELECT MAX(request) FROM trials", [], |r| r.get(0))?)
+        Ok(self.db.query_row(
+            "SELECT MAX(n) FROM (SELECT MAX(request) AS n FROM trials
+                                 UNION ALL SELECT MAX(last_request) FROM sessions)",
+            [],
+            |r| r.get(0),
+        )?)
+    }
+
+    /// Notes that `session` asked request `request` (before its trial ends and is recorded).
+    pub fn asked(&mut self, session: i64, request: u32) -> Result<(), HistoryError> {
+        let n = self.db.execute(
+            "UPDATE sessions SET last_request = MAX(COALESCE(last_request, 0), ?2)
+             WHERE id = ?1",
+            params![session, request],
+        )?;
+        if n == 0 {
+            return Err(HistoryError::Missing {
+                what: "session",
+                id: session,
+            });
+        }
+        Ok(())
     }
 
     /// How many trials of `game` are recorded.
@@ -523,7 +558,7 @@ impl History {
             "SELECT t.ordinal, t.request, t.asked, t.requested_ns, t.response_s, t.recognised,
                     t.gesture_error, t.tf, t.outcome,
                     l.arousal, l.valence, l.emotion, l.rew_am, l.performance, l.epi_resp,
-                    l.cost_j, l.bg_state, l.action_set, l.gesture, l.rew_bg
+                    l.cost_j, l.bg_state, l.action_set, l.gesture, l.rew_bg, t.shown
              FROM trials t LEFT JOIN limbic l ON l.trial = t.id
              WHERE t.game = ?1 ORDER BY t.ordinal",
         )?;
@@ -542,6 +577,7 @@ impl History {
                 request: r.get(1)?,
                 asked: r.get(2)?,
                 requested_ns: r.get::<_, i64>(3)? as u64,
+                shown: r.get(20)?,
                 response_s: r.get(4)?,
                 recognised: r.get(5)?,
                 gesture_error: r.get(6)?,

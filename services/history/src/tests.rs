@@ -32,6 +32,7 @@ fn trial(ordinal: u32, outcome: Outcome) -> Trial {
         request: ordinal + 1,
         asked: "hide-face".into(),
         requested_ns: 5_000 + u64::from(ordinal),
+        shown: (!ordinal.is_multiple_of(3)).then_some(ordinal % 2 == 1),
         response_s: answered.then_some(2.25),
         recognised: answered.then(|| {
             if outcome == Outcome::Correct {
@@ -167,8 +168,25 @@ fn a_database_others_may_reach_is_refused_and_left_as_it_is() {
     let e = History::open(&path).err().unwrap();
     assert!(e.to_string().contains("write in it"), "{e}");
     std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o700)).unwrap();
-    let h = History::open(&path).unwrap();
+    let mut h = History::open(&path).unwrap();
     assert_eq!(h.last_request().unwrap(), None);
+    // a request asked and not yet ended counts, as well as the trials'
+    let (session, games) = h.begin_session(&start()).unwrap();
+    h.asked(session, 12).unwrap();
+    assert_eq!(h.last_request().unwrap(), Some(12));
+    h.record_trial(
+        games[0],
+        &Trial {
+            request: 40,
+            ..trial(0, Outcome::Correct)
+        },
+        None,
+    )
+    .unwrap();
+    assert_eq!(h.last_request().unwrap(), Some(40));
+    h.asked(session, 3).unwrap();
+    assert_eq!(h.last_request().unwrap(), Some(40));
+    assert!(matches!(h.asked(99, 1), Err(HistoryError::Missing { .. })));
 }
 
 #[test]
@@ -195,6 +213,34 @@ fn a_database_from_a_newer_build_is_refused_and_an_old_one_migrated() {
         "{err}"
     );
     assert!(err.to_string().contains("schema version"), "{err}");
+}
+
+#[test]
+fn a_version_1_history_keeps_its_trials_through_the_migration_to_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("h.db");
+    {
+        // the schema as version 1 wrote it, with a session and a trial
+        let db = Connection::open(&path).unwrap();
+        db.execute_batch(MIGRATIONS[0]).unwrap();
+        db.pragma_update(None, "user_version", 1).unwrap();
+        db.execute_batch(
+            "INSERT INTO participants VALUES ('p1', 'normal');
+             INSERT INTO sessions VALUES (1, 'p1', 'robot', '', 5, NULL, 'open');
+             INSERT INTO games VALUES (1, 1, 0, 'peek-a-boo', 'demonstrator', 2, 8000);
+             INSERT INTO trials VALUES (1, 1, 0, 7, 'hide-face', 9, 2.5, 'hide-face', 4.0, 1,
+                                        'correct');",
+        )
+        .unwrap();
+    }
+    owner_only(&path);
+    let h = History::open(&path).unwrap();
+    assert_eq!(h.version().unwrap(), 2);
+    let trials = h.trials(1).unwrap();
+    assert_eq!(trials.len(), 1);
+    let t = &trials[0].0;
+    assert_eq!((t.request, t.outcome, t.shown), (7, Outcome::Correct, None));
+    assert_eq!(t.response_s, Some(2.5));
 }
 
 #[test]
@@ -272,10 +318,7 @@ fn a_writer_killed_mid_session_loses_at_most_its_trial_in_progress() {
     let last = last.expect("the writer committed trials");
 
     let h = History::open(&path).unwrap();
-    let ok: String =
-        h.db.query_row("PRAGMA integrity_check", [], |r| r.get(0))
-            .unwrap();
-    assert_eq!(ok, "ok");
+    assert_eq!(h.integrity().unwrap(), "ok");
     let session = &h.open_sessions().unwrap()[0];
     let trials = h.trials(session.games[0]).unwrap();
     // every trial it said was committed is there, and every trial there is whole (with its

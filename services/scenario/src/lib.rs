@@ -1,15 +1,21 @@
-//! The scenario manager (thesis 4.3-4.4, Appendix A), being built under issue 15: a session of
-//! turn-taking games, each trial asked, waited for and scored, the limbic system's reaction
-//! taken, and the next trial chosen.
+//! The scenario manager (thesis 4.3-4.4, Appendix A): a session of turn-taking games, each
+//! trial demonstrated, asked, waited for and scored, the limbic system's reaction taken and
+//! recorded, and the next trial chosen.
 //!
 //! - [`plan`]: the session plan (who plays, who asks, the games with their trials, time-outs
 //!   and the robot's role), TOML with an embedded default.
 //! - [`trial`]: a trial's score from perception's answer to its request.
 //! - [`session`]: the session's course, game by game and trial by trial.
+//! - [`record`]: the trials on their way to the interaction history, off the loop.
+//! - [`resume`]: a new session, or the one a killed daemon left open.
+//! - [`daemon`]: the `bica-scenario` daemon's task.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod daemon;
 pub mod plan;
+pub mod record;
+pub mod resume;
 pub mod session;
 pub mod trial;

@@ -28,6 +28,10 @@ pub const NO_ANSWER_GRACE_MS: u32 = 2_000;
 /// 10 s).
 pub const DEMONSTRATION_WAIT_MS: u32 = 20_000;
 
+/// How long a trial due waits for the robot to finish what it is playing (the limbic
+/// system's reaction to the last answer) before it begins anyway.
+pub const ROBOT_WAIT_MS: u32 = 10_000;
+
 /// Whether the robot shows `game`'s gestures when it is the demonstrator.
 pub fn demonstrates(game: Game) -> bool {
     game != Game::StandUpSitDown
@@ -52,6 +56,9 @@ pub struct Ask {
     pub asker: Asker,
     /// The robot's role in the game.
     pub role: Role,
+    /// Whether the robot showed the gesture first: `None` where it does not demonstrate,
+    /// `Some(false)` where it was asked to and the motor daemon did not play it.
+    pub shown: Option<bool>,
 }
 
 /// What a tick sees.
@@ -59,8 +66,11 @@ pub struct Ask {
 pub struct Seen<'a> {
     /// The newest percept, if any.
     pub percept: Option<&'a PerceptFrame>,
-    /// The motor daemon says the demonstration asked for is over.
-    pub shown: bool,
+    /// The motor daemon says the demonstration asked for is over: played (`Some(true)`), or
+    /// refused or dropped unplayed (`Some(false)`).
+    pub shown: Option<bool>,
+    /// The robot is playing a gesture (the motor daemon's `playing`).
+    pub robot_busy: bool,
 }
 
 /// What a tick asks of the daemon.
@@ -185,6 +195,11 @@ impl Runner {
         match self.phase {
             Phase::Done => Step::Done,
             Phase::Before(due) if now_ns < due => Step::Wait,
+            Phase::Before(due)
+                if seen.robot_busy && now_ns - due < u64::from(ROBOT_WAIT_MS) * 1_000_000 =>
+            {
+                Step::Wait
+            }
             Phase::Before(_) => {
                 let Some(g) = self.plan.games.get(self.game) else {
                     self.phase = Phase::Done;
@@ -200,6 +215,7 @@ impl Runner {
                     timeout_ms: g.timeout_ms,
                     asker: self.plan.asker,
                     role: g.role,
+                    shown: None,
                 };
                 self.next_request = self.next_request.wrapping_add(1).max(1);
                 if g.role == Role::Demonstrator && demonstrates(g.game) {
@@ -213,11 +229,16 @@ impl Runner {
             }
             Phase::Showing { ask, since_ns } => {
                 let waited = now_ns.saturating_sub(since_ns);
-                if seen.shown || waited >= u64::from(DEMONSTRATION_WAIT_MS) * 1_000_000 {
-                    self.ask(ask, now_ns)
-                } else {
-                    Step::Wait
-                }
+                let shown = match seen.shown {
+                    Some(shown) => shown,
+                    None if waited >= u64::from(DEMONSTRATION_WAIT_MS) * 1_000_000 => false,
+                    None => return Step::Wait,
+                };
+                let ask = Ask {
+                    shown: Some(shown),
+                    ..ask
+                };
+                self.ask(ask, now_ns)
             }
             Phase::Waiting { ask, since_ns } => {
                 let answer = seen.percept.map(|p| score(p, ask.request, ask.gesture));
@@ -303,7 +324,7 @@ mod tests {
     fn heard(p: &PerceptFrame) -> Seen<'_> {
         Seen {
             percept: Some(p),
-            shown: false,
+            ..Seen::default()
         }
     }
 
@@ -427,21 +448,72 @@ mod tests {
         assert_eq!(r.tick(3_000 * MS, Seen::default()), Step::Wait);
         // the motor daemon says it is over: the request, numbered as the demonstration
         let done = Seen {
-            percept: None,
-            shown: true,
+            shown: Some(true),
+            ..Seen::default()
         };
-        assert_eq!(r.tick(3_500 * MS, done), Step::Ask(shown));
+        let asked = Ask {
+            shown: Some(true),
+            ..shown
+        };
+        assert_eq!(r.tick(3_500 * MS, done), Step::Ask(asked));
         let s = r.tick(5_000 * MS, heard(&answer(&shown, Some(Gesture::ArmsUp))));
         assert!(matches!(s, Step::Scored { .. }), "{s:?}");
-        // stand-up sit-down: asked at once
-        let b = ask(&mut r, 5_000 * MS);
-        assert_eq!((b.game, b.request), (Game::StandUpSitDown, 2));
+        // stand-up sit-down: asked at once, once the robot's reaction to the answer is over
+        let busy = Seen {
+            robot_busy: true,
+            ..Seen::default()
+        };
+        assert_eq!(r.tick(5_000 * MS, busy), Step::Wait);
+        let b = ask(&mut r, 6_000 * MS);
+        assert_eq!(
+            (b.game, b.request, b.shown),
+            (Game::StandUpSitDown, 2, None)
+        );
         // a demonstration the motor daemon never confirms: asked after the wait
         let mut r = Runner::new(plan, 1, 0);
         assert!(matches!(r.tick(0, Seen::default()), Step::Demonstrate(_)));
         let wait = u64::from(DEMONSTRATION_WAIT_MS) * MS;
         assert_eq!(r.tick(wait - 1, Seen::default()), Step::Wait);
-        assert!(matches!(r.tick(wait, Seen::default()), Step::Ask(_)));
+        assert!(matches!(
+            r.tick(wait, Seen::default()),
+            Step::Ask(Ask {
+                shown: Some(false),
+                ..
+            })
+        ));
+        // one the motor daemon refused: asked at once, not shown
+        let mut r = Runner::new(
+            Plan::embedded()
+                .over("test", "[[games]]\ngame = \"just-imitate\"\n")
+                .unwrap(),
+            1,
+            0,
+        );
+        assert!(matches!(r.tick(0, Seen::default()), Step::Demonstrate(_)));
+        let refused = Seen {
+            shown: Some(false),
+            ..Seen::default()
+        };
+        assert!(matches!(
+            r.tick(MS, refused),
+            Step::Ask(Ask {
+                shown: Some(false),
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn a_robot_still_playing_delays_the_next_trial_at_most_its_wait() {
+        let mut r = Runner::new(plan(), 1, 0);
+        let busy = Seen {
+            robot_busy: true,
+            ..Seen::default()
+        };
+        assert_eq!(r.tick(0, busy), Step::Wait);
+        let wait = u64::from(ROBOT_WAIT_MS) * MS;
+        assert_eq!(r.tick(wait - 1, busy), Step::Wait);
+        assert!(matches!(r.tick(wait, busy), Step::Ask(_)));
     }
 
     #[test]
