@@ -5,6 +5,7 @@
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::fixed_str::FixedStr;
 use crate::header::FrameHeader;
 
 /// Where a trial is (Appendix A's loop).
@@ -95,6 +96,23 @@ pub struct ScenarioState {
     pub without_limbic: u32,
     /// The last trial's outcome: 0 none yet, 1 correct, 2 incorrect, 3 time-out.
     pub last_outcome: u32,
+    /// Trials finished: scored, and the limbic system's reaction taken (or waited for in
+    /// vain). A new count is a new trial to report; the `last_*` fields describe it.
+    pub trials_done: u32,
+    /// The last finished trial's game (a `task::Game` id) ...
+    pub last_game: u32,
+    /// ... its place in the game (from 0) ...
+    pub last_trial: u32,
+    /// ... the gesture asked (a `task::Gesture` id) ...
+    pub last_asked: u32,
+    /// ... the gesture made (an id; `percept::NONE` at a time-out) ...
+    pub last_made: u32,
+    /// ... the response time (s; 0 at a time-out) ...
+    pub last_response_s: f32,
+    /// ... the limbic system's emotion after it (empty: no reaction) ...
+    pub last_feeling: FixedStr<16>,
+    /// ... and the gesture its basal ganglia chose in reply.
+    pub last_reaction: FixedStr<16>,
 }
 crate::impl_frame!(ScenarioState, "bica.ScenarioState", 1);
-crate::assert_frame_size!(ScenarioState, 32 + 8 + 16 * 4);
+crate::assert_frame_size!(ScenarioState, 32 + 8 + 22 * 4 + 32);

@@ -1,9 +1,14 @@
 //! `bica-perception` between the world and the limbic daemon, through real processes under
 //! `bica run`: the world's child answers the requests of a stand-in scenario manager (the
-//! fixture; the scenario daemon is a later issue), perception sees the answers in the Kinect
-//! frames and publishes them, and the limbic daemon takes each as an event. The child is
-//! scripted to answer right and then wrong: the amygdala's emotion moves from the pleasant side
-//! to the sad side.
+//! fixture, which asks on a fixed rhythm), perception sees the answers in the Kinect frames and
+//! publishes them, and the limbic daemon takes each as an event. The child is scripted to
+//! answer right and then wrong: the amygdala's emotion moves from the pleasant side to the sad
+//! side.
+//!
+//! The motor daemon is left out: the fixture does not wait for the robot's feedback gesture
+//! to end before its next request, and a gesture moves the robot's torso and with it the
+//! Kinect, whose moving view perception reads as the child moving. The scenario daemon waits
+//! for the robot to be still before it asks (`tests/session.rs` plays with the motor daemon).
 
 use std::time::{Duration, Instant};
 
@@ -74,6 +79,7 @@ fn the_childs_answers_move_the_amygdala_from_pleased_to_sad() {
     let config = format!(
         "[supervisor]\nstatus_interval_ms = 200\n\
          [daemons.world]\nargs = [\"--scene\", \"{}\", \"--seed\", \"41\"]\n\
+         [daemons.motor]\nenabled = false\n\
          [daemons.scenario]\nbinary = \"@FIXTURE@\"\nperiod_us = 20000\nafter = [\"perception\"]\n\
          args = [\"--requests\", \"just-imitate:arms-up,show-head,clapping\", \
          \"--timeout-ms\", \"9000\", \"--gap-ms\", \"2500\"]\n",

@@ -3,7 +3,7 @@
 //! scenario daemon playing two trials of each of the four games. The robot demonstrates the
 //! gestures of the games it shows; every trial lands in the interaction history (SQLite, at
 //! the default path under the state directory) with its outcome and the limbic system's
-//! snapshot; the file is its owner's alone.
+//! snapshot; the file is its owner's alone. `bica run` says each trial as it finishes.
 
 use std::time::Duration;
 
@@ -79,6 +79,7 @@ fn a_short_session_of_the_four_games_is_played_and_every_trial_recorded() {
     assert_eq!(session.participant, "test-child");
     assert_eq!(session.games.len(), 4);
     let mut requests = Vec::new();
+    let mut recorded = Vec::new();
     for (&game, name) in session.games.iter().zip(ALL_GAMES) {
         let g = Game::from_name(name).unwrap();
         let trials = history.trials(game).unwrap();
@@ -103,6 +104,12 @@ fn a_short_session_of_the_four_games_is_played_and_every_trial_recorded() {
             assert!((1..=4).contains(&l.action_set), "{l:?}");
             assert!(l.arousal.is_finite() && l.valence.is_finite(), "{l:?}");
             requests.push(t.request);
+            let outcome = match t.outcome {
+                Outcome::Correct => "correct",
+                Outcome::Incorrect => "incorrect",
+                Outcome::Timeout => "time-out",
+            };
+            recorded.push((name, k + 1, t.asked.clone(), outcome));
             // the robot showed the gestures of the games it demonstrates, as the motor daemon
             // said; and no request of stand-up sit-down was shown
             let demonstrated = g != Game::StandUpSitDown;
@@ -113,6 +120,37 @@ fn a_short_session_of_the_four_games_is_played_and_every_trial_recorded() {
         }
     }
     assert!(requests.windows(2).all(|w| w[0] < w[1]), "{requests:?}");
+    // `bica run` said each trial as it finished, as the history has it, and the end
+    let said: Vec<serde_json::Value> = sup
+        .json_lines()
+        .into_iter()
+        .filter(|v| v["event"] == "trial")
+        .collect();
+    assert_eq!(said.len(), 8, "{said:?}");
+    for (line, (game, trial, asked, outcome)) in said.iter().zip(&recorded) {
+        assert_eq!(
+            (
+                &line["game"],
+                &line["trial"],
+                &line["asked"],
+                &line["outcome"]
+            ),
+            (
+                &serde_json::json!(game),
+                &serde_json::json!(trial),
+                &serde_json::json!(asked),
+                &serde_json::json!(outcome)
+            ),
+            "{line}"
+        );
+        assert!(line["feeling"].is_string(), "{line}");
+    }
+    assert!(
+        sup.json_lines()
+            .iter()
+            .any(|v| v["event"] == "session_done"),
+        "no session_done event"
+    );
     // and the motor daemon was seen playing demonstrations for the scenario (the first may
     // be over before the test follows)
     assert!(shown_for_scenario.len() >= 4, "{shown_for_scenario:?}");

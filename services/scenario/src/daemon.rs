@@ -136,7 +136,7 @@ impl Reaction {
     }
 }
 
-/// The score so far.
+/// The score so far, and the last trial finished.
 #[derive(Debug, Clone, Copy, Default)]
 struct Score {
     correct: u32,
@@ -144,6 +144,18 @@ struct Score {
     timeouts: u32,
     without_limbic: u32,
     last: u32,
+    done: u32,
+    last_trial: Option<TrialRecord>,
+}
+
+/// The emotion's and the chosen gesture's names of a limbic record.
+fn reaction_names(l: &LimbicRecord) -> (&'static str, &'static str) {
+    (
+        bica_limbic::emotion::Emotion::from_number(l.emotion).map_or("?", |e| e.name()),
+        bica_limbic::equations::Gesture::ALL
+            .get(l.gesture as usize)
+            .map_or("?", |g| g.name()),
+    )
 }
 
 /// The scenario daemon's task.
@@ -248,6 +260,7 @@ impl Scenario {
                 self.reaction = Some(Reaction {
                     record: TrialRecord {
                         game,
+                        game_index: ask.game_index as u32,
                         ordinal: ask.trial,
                         request: ask.request,
                         asked: ask.gesture,
@@ -306,6 +319,10 @@ impl Scenario {
             |a| a.request,
         );
         let (score, session, trials) = (self.score, self.session, self.session_trials);
+        let last_game = score
+            .last_trial
+            .and_then(|t| plan.games.get(t.game_index as usize))
+            .map_or(0, |g| g.game.id());
         let (recorded, backlog) = (self.recorder.recorded(), self.recorder.backlog());
         self.states.publish(now, |s| {
             s.session = session as u64;
@@ -325,6 +342,23 @@ impl Scenario {
             s.backlog = backlog.min(u64::from(u32::MAX)) as u32;
             s.without_limbic = score.without_limbic;
             s.last_outcome = score.last;
+            s.trials_done = score.done;
+            if let Some(t) = score.last_trial {
+                s.last_game = last_game;
+                s.last_trial = t.ordinal;
+                s.last_asked = t.asked.id();
+                let answered = match t.scored {
+                    Scored::Correct(a) | Scored::Incorrect(a) => Some(a),
+                    Scored::Timeout => None,
+                };
+                s.last_made = answered.map_or(bica_shm_types::percept::NONE, |a| a.gesture.id());
+                s.last_response_s = answered.map_or(0.0, |a| a.response_s);
+                if let Some(l) = &t.limbic {
+                    let (feeling, reaction) = reaction_names(l);
+                    s.last_feeling.set(feeling);
+                    s.last_reaction.set(reaction);
+                }
+            }
         })?;
         Ok(())
     }
@@ -345,10 +379,13 @@ impl Task for Scenario {
                 None => self.reaction = Some(re),
                 Some(limbic) => {
                     self.score.without_limbic += u32::from(limbic.is_none());
-                    self.record(Record::Trial(TrialRecord {
+                    let record = TrialRecord {
                         limbic,
                         ..re.record
-                    }));
+                    };
+                    self.score.done += 1;
+                    self.score.last_trial = Some(record);
+                    self.record(Record::Trial(record));
                 }
             }
         }

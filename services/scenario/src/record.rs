@@ -57,6 +57,8 @@ pub struct LimbicRecord {
 pub struct TrialRecord {
     /// The game's row in the history.
     pub game: i64,
+    /// The game's place in the plan.
+    pub game_index: u32,
     /// The trial's place in its game.
     pub ordinal: u32,
     /// The request's number.

@@ -20,6 +20,7 @@
 mod backoff;
 mod managed;
 mod process;
+mod progress;
 mod report;
 pub mod rundir;
 
@@ -34,7 +35,7 @@ use anyhow::{Context, bail};
 
 use bica_rt_config::{SchedPolicy, SystemConfig};
 use bica_runtime::ipc::{Ipc, list_nodes};
-use bica_shm_types::HealthFrame;
+use bica_shm_types::{HealthFrame, ScenarioState};
 
 use managed::{Managed, Phase};
 use report::Reporter;
@@ -114,6 +115,14 @@ pub fn run(config: SystemConfig, options: Options) -> anyhow::Result<bool> {
     let config_file = process::write_effective_config(&config, &run_dir)?;
     let health_stream = config.stream("health")?;
     let mut health = ipc.subscriber::<HealthFrame>(health_stream)?;
+    // the session's progress, when a scenario daemon plays one
+    let mut session = match config.daemons.get("scenario") {
+        Some(d) if d.enabled => Some((
+            ipc.subscriber::<ScenarioState>(config.stream("scenario_state")?)?,
+            progress::Progress::default(),
+        )),
+        _ => None,
+    };
 
     let started = Instant::now();
     let deadline = options.duration.map(|d| started + d);
@@ -183,6 +192,17 @@ pub fn run(config: SystemConfig, options: Options) -> anyhow::Result<bool> {
         }
         if exhausted.is_some() {
             break;
+        }
+        if let Some((states, progress)) = session.as_mut() {
+            match states.latest() {
+                Ok(Some(s)) => {
+                    for news in progress.follow(s.payload()) {
+                        report.session(&news);
+                    }
+                }
+                Ok(None) => {}
+                Err(e) => report.warn(&format!("scenario state stream: {e}")),
+            }
         }
         if now.duration_since(last_status) >= status_every {
             last_status = now;

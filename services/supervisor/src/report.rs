@@ -9,6 +9,7 @@ use serde_json::json;
 use bica_shm_types::health::rt_flags;
 
 use crate::managed::{Ended, Managed};
+use crate::progress::News;
 
 pub struct Reporter {
     json: bool,
@@ -106,6 +107,30 @@ impl Reporter {
             self.emit(json!({"event": "slow_death", "daemon": m.name, "pid": pid, "ms": dying_for.as_millis() as u64, "message": message}));
         }
         tracing::warn!("{message}");
+    }
+
+    /// A trial finished, or the session's end.
+    pub fn session(&mut self, news: &News) {
+        match news {
+            News::Trial(t) if self.json => self.emit(t.json()),
+            News::Trial(t) => {
+                let mut out = std::io::stdout().lock();
+                let _ = writeln!(out, "{}", t.text());
+                let _ = out.flush();
+            }
+            News::Done { session, score } if self.json => {
+                self.emit(json!({"event": "session_done", "session": session, "score": score}))
+            }
+            News::Done { session, score } => {
+                let mut out = std::io::stdout().lock();
+                let _ = writeln!(
+                    out,
+                    "session {session} played to its end: {} correct, {} incorrect, {} time-outs",
+                    score[0], score[1], score[2]
+                );
+                let _ = out.flush();
+            }
+        }
     }
 
     pub fn status(&mut self, daemons: &[Managed], now: Instant) {
