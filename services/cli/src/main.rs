@@ -29,6 +29,7 @@ mod perception_people_cmd;
 mod perception_pictures;
 mod perception_pointing_cmd;
 mod perception_watch;
+mod report_cmd;
 mod world_cmd;
 
 #[derive(Debug, Parser)]
@@ -58,6 +59,10 @@ enum Command {
         /// Stop by itself after this many seconds.
         #[arg(long, value_name = "SECONDS")]
         duration: Option<f64>,
+        /// The session plan the scenario daemon plays (TOML over the embedded one: the four
+        /// games, ten trials each); checked before anything starts.
+        #[arg(long, value_name = "FILE")]
+        session: Option<PathBuf>,
     },
     /// Show or check the configuration.
     Config {
@@ -102,6 +107,10 @@ enum Command {
         #[command(subcommand)]
         command: limbic_cmd::LimbicCommand,
     },
+    /// The interaction history as a report (Markdown): per game and group the ability score,
+    /// the mean response time and the rehabilitation rate, the ANOVA across the games and the
+    /// paired t-tests between the teacher's and the robot's commands.
+    Report(report_cmd::ReportArgs),
     /// Measure the system.
     Bench {
         #[command(subcommand)]
@@ -158,6 +167,41 @@ fn main() -> ExitCode {
     }
 }
 
+/// Has the scenario daemon play the plan in `file` (checked now, so a bad plan stops `bica run`
+/// before any daemon starts), in place of any `--session` its arguments name.
+fn play_plan(
+    config: &mut bica_rt_config::SystemConfig,
+    file: &std::path::Path,
+) -> anyhow::Result<()> {
+    let plan = bica_scenario::plan::Plan::from_file(file)?;
+    let path = std::path::absolute(file)
+        .with_context(|| format!("the session plan {}", file.display()))?;
+    let scenario = config
+        .daemons
+        .get_mut("scenario")
+        .filter(|d| d.enabled)
+        .context("--session: the configuration runs no scenario daemon ([daemons.scenario])")?;
+    let mut args = Vec::with_capacity(scenario.args.len() + 2);
+    let mut it = scenario.args.iter();
+    while let Some(a) = it.next() {
+        if a == "--session" {
+            it.next();
+        } else if !a.starts_with("--session=") {
+            args.push(a.clone());
+        }
+    }
+    args.push("--session".into());
+    args.push(path.display().to_string());
+    scenario.args = args;
+    eprintln!(
+        "session plan {}: participant {}, {} trials",
+        path.display(),
+        plan.participant,
+        plan.trials()
+    );
+    Ok(())
+}
+
 /// Whether `e` comes from writing into a pipe whose reader has gone.
 fn is_broken_pipe(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
@@ -168,8 +212,15 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Run { json, duration } => {
-            let config = load_config(cli.config.as_deref())?;
+        Command::Run {
+            json,
+            duration,
+            session,
+        } => {
+            let mut config = load_config(cli.config.as_deref())?;
+            if let Some(plan) = session {
+                play_plan(&mut config, &plan)?;
+            }
             let duration = match duration {
                 // try_from: a value past Duration's range (1e300) is refused, not a panic
                 Some(s) => match Duration::try_from_secs_f64(s) {
@@ -215,6 +266,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 Ok(ExitCode::FAILURE)
             }
         },
+        Command::Report(args) => {
+            let file = report_cmd::run(&args)?;
+            outln!("wrote {}", file.display())?;
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Limbic { command } => {
             let config = load_config(cli.config.as_deref())?;
             limbic_cmd::run(&config, command)?;

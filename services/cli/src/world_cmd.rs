@@ -134,7 +134,7 @@ fn render(options: Options, at: f64, ask: Option<&str>, out: &Path) -> anyhow::R
 
 /// The pictures go only into a real directory of the user's own: not through a symbolic link,
 /// not into a directory another user owns or may write.
-fn check_own_directory(dir: &Path) -> anyhow::Result<()> {
+pub(crate) fn check_own_directory(dir: &Path) -> anyhow::Result<()> {
     use std::os::unix::fs::{MetadataExt, PermissionsExt};
     let m = std::fs::symlink_metadata(dir).with_context(|| format!("reading {}", dir.display()))?;
     anyhow::ensure!(

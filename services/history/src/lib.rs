@@ -88,12 +88,12 @@ pub const SCHEMA_VERSION: u32 = MIGRATIONS.len() as u32;
 #[derive(Debug, thiserror::Error)]
 pub enum HistoryError {
     /// The file or its directory could not be made or opened.
-    #[error("history {path}: {source}")]
+    #[error("history {path}: {error}")]
     File {
         /// The database.
         path: PathBuf,
         /// What the system said.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The path is a symbolic link (bica never follows one to a database).
     #[error("history {0}: a symbolic link, which bica does not follow")]
@@ -263,6 +263,25 @@ pub struct LimbicSnapshot {
     pub rew_bg: f64,
 }
 
+/// A trial with the session, participant and game it belongs to: what a report reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialRow {
+    /// The session's id.
+    pub session: i64,
+    /// The participant's pseudonymous id ...
+    pub participant: String,
+    /// ... and group.
+    pub group: String,
+    /// Who asked ("robot", "teacher").
+    pub asker: String,
+    /// The game's name.
+    pub game: String,
+    /// The trial.
+    pub trial: Trial,
+    /// Its limbic snapshot, if one was recorded.
+    pub limbic: Option<LimbicSnapshot>,
+}
+
 /// A session in the database.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Session {
@@ -285,9 +304,9 @@ impl History {
     /// Opens (creating if need be) the history at `path`, private to its owner, migrated to
     /// this build's schema.
     pub fn open(path: &Path) -> Result<Self, HistoryError> {
-        let file = |source| HistoryError::File {
+        let file = |error| HistoryError::File {
             path: path.to_owned(),
-            source,
+            error,
         };
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             bica_os::fs::create_private_dir_all(dir).map_err(file)?;
@@ -308,9 +327,9 @@ impl History {
             .map_err(file)?;
         private(path, &f.metadata().map_err(file)?, false)?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            let m = std::fs::metadata(dir).map_err(|source| HistoryError::File {
+            let m = std::fs::metadata(dir).map_err(|error| HistoryError::File {
                 path: dir.to_owned(),
-                source,
+                error,
             })?;
             private(dir, &m, true)?;
         }
@@ -548,6 +567,46 @@ impl History {
             s.games = g
                 .query_map([s.id], |r| r.get(0))?
                 .collect::<Result<Vec<i64>, _>>()?;
+        }
+        Ok(out)
+    }
+
+    /// Every trial of `sessions` (all sessions when `None`), in session, game and trial order.
+    pub fn rows(&self, sessions: Option<&[i64]>) -> Result<Vec<TrialRow>, HistoryError> {
+        let mut q = self.db.prepare(
+            "SELECT s.id, s.participant, p.grp, s.asker, g.game, g.id
+             FROM games g JOIN sessions s ON g.session = s.id
+                          JOIN participants p ON p.id = s.participant
+             ORDER BY s.id, g.ordinal",
+        )?;
+        let games = q
+            .query_map([], |r| {
+                Ok((
+                    r.get::<_, i64>(0)?,
+                    r.get::<_, String>(1)?,
+                    r.get::<_, String>(2)?,
+                    r.get::<_, String>(3)?,
+                    r.get::<_, String>(4)?,
+                    r.get::<_, i64>(5)?,
+                ))
+            })?
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut out = Vec::new();
+        for (session, participant, group, asker, game, id) in games {
+            if sessions.is_some_and(|s| !s.contains(&session)) {
+                continue;
+            }
+            for (trial, limbic) in self.trials(id)? {
+                out.push(TrialRow {
+                    session,
+                    participant: participant.clone(),
+                    group: group.clone(),
+                    asker: asker.clone(),
+                    game: game.clone(),
+                    trial,
+                    limbic,
+                });
+            }
         }
         Ok(out)
     }

@@ -93,12 +93,12 @@ pub struct Plan {
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
     /// The file could not be read.
-    #[error("session plan {path}: {source}")]
+    #[error("session plan {path}: {error}")]
     Read {
         /// The file.
         path: std::path::PathBuf,
         /// What the system said.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Not TOML, an unknown key, or a value of the wrong type.
     #[error("session plan {origin}: {why}")]
@@ -153,9 +153,9 @@ impl Plan {
 
     /// A plan file, read over the embedded default.
     pub fn from_file(path: &Path) -> Result<Self, PlanError> {
-        let text = std::fs::read_to_string(path).map_err(|source| PlanError::Read {
+        let text = std::fs::read_to_string(path).map_err(|error| PlanError::Read {
             path: path.to_owned(),
-            source,
+            error,
         })?;
         Self::embedded().over(&path.display().to_string(), &text)
     }
