@@ -25,7 +25,7 @@ pub use kinect::KinectFrame;
 pub use limbic::{ActionSelection, LINE_SNAPSHOT, LimbicState, PLANE_SNAPSHOT};
 pub use percept::PerceptFrame;
 pub use pointing::{GestureRequest, PointRequest};
-pub use scenario::ScenarioState;
+pub use scenario::{ScenarioState, Utterance};
 pub use servo::{ServoCommands, ServoStates};
 pub use task::TaskRequest;
 pub use world::{WorldStatus, WorldTruth};

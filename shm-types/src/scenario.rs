@@ -116,3 +116,61 @@ pub struct ScenarioState {
 }
 crate::impl_frame!(ScenarioState, "bica.ScenarioState", 1);
 crate::assert_frame_size!(ScenarioState, 32 + 8 + 22 * 4 + 32);
+
+/// What the robot says (its voice, thesis 4.3 and Appendix A: the prompts and "Correct" /
+/// "Incorrect").
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Say {
+    /// A game begins: its name.
+    Game = 0,
+    /// A trial's request: what to do.
+    Prompt = 1,
+    /// The asked gesture was made.
+    Correct = 2,
+    /// Another gesture was made.
+    Incorrect = 3,
+    /// Nothing was made in time.
+    Timeout = 4,
+    /// The session is over.
+    Farewell = 5,
+}
+
+impl Say {
+    /// Every kind, by its number.
+    pub const ALL: [Say; 6] = [
+        Say::Game,
+        Say::Prompt,
+        Say::Correct,
+        Say::Incorrect,
+        Say::Timeout,
+        Say::Farewell,
+    ];
+
+    /// The kind of a number, if it is one.
+    pub fn from_id(n: u32) -> Option<Say> {
+        Self::ALL.get(n as usize).copied()
+    }
+}
+
+/// One utterance of the robot. A new utterance has a new `number`; whoever speaks it (the
+/// scenario daemon's voice) or hears it (the simulated world) acts once per number.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("bica.Utterance")]
+pub struct Utterance {
+    /// The common header.
+    pub header: FrameHeader,
+    /// Number of the utterance, from 1.
+    pub number: u32,
+    /// A [`Say`] id.
+    pub kind: u32,
+    /// The `TaskRequest` it belongs to (0: none).
+    pub request: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+    /// The words.
+    pub text: FixedStr<96>,
+}
+crate::impl_frame!(Utterance, "bica.Utterance", 1);
+crate::assert_frame_size!(Utterance, 32 + 16 + 96);

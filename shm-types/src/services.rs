@@ -27,6 +27,8 @@ pub const SERVO_STATES: &str = "bica/motor/servo-states";
 pub const TASK_REQUEST: &str = "bica/scenario/task";
 /// The scenario manager's state: the session's game, trial, phase and score.
 pub const SCENARIO_STATE: &str = "bica/scenario/state";
+/// What the robot says (the scenario manager's prompts and feedback).
+pub const SPEECH: &str = "bica/scenario/speech";
 /// The simulated world's truth behind each Kinect frame: for tests and scoring only.
 pub const WORLD_TRUTH: &str = "bica/world/truth";
 /// The simulated world's status: its servo port, the robot's falls.
@@ -52,6 +54,7 @@ pub const STREAMS: &[(&str, &str)] = &[
     ("gesture_request", GESTURE_REQUEST),
     ("task_request", TASK_REQUEST),
     ("scenario_state", SCENARIO_STATE),
+    ("speech", SPEECH),
     ("world_truth", WORLD_TRUTH),
     ("world_status", WORLD_STATUS),
     ("health", HEALTH),

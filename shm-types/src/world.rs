@@ -95,11 +95,16 @@ pub struct WorldTruth {
     pub robot_fallen: u32,
     /// The Kinect's tilt angle, degrees.
     pub tilt_deg: f32,
+    /// The last of the robot's utterances the room heard (its number; 0: none) ...
+    pub heard: u32,
+    /// ... and its kind (a `scenario::Say` id).
+    pub heard_kind: u32,
 }
-crate::impl_frame!(WorldTruth, "bica.WorldTruth", 1);
+// Schema 2: `heard`, `heard_kind`.
+crate::impl_frame!(WorldTruth, "bica.WorldTruth", 2);
 crate::assert_frame_size!(ObjectTruth, 72);
 crate::assert_frame_size!(PersonTruth, 32 + 2 * 240 + 16);
-crate::assert_frame_size!(WorldTruth, 56 + 8 * 72 + 2 * 528 + 8 + 48 + 8);
+crate::assert_frame_size!(WorldTruth, 56 + 8 * 72 + 2 * 528 + 8 + 48 + 8 + 8);
 
 /// The world's status, a few times a second and after each change.
 #[repr(C)]

@@ -3,14 +3,17 @@
 //! scenario daemon playing two trials of each of the four games. The robot demonstrates the
 //! gestures of the games it shows; every trial lands in the interaction history (SQLite, at
 //! the default path under the state directory) with its outcome and the limbic system's
-//! snapshot; the file is its owner's alone. `bica run` says each trial as it finishes.
+//! snapshot; the file is its owner's alone. `bica run` says each trial as it finishes. The
+//! robot's voice (espeak-ng, into WAV files) speaks every prompt and feedback, and the world
+//! hears each utterance.
 
 use std::time::Duration;
 
 use bica_history::{History, Outcome};
 use bica_shm_types::scenario::Phase;
+use bica_shm_types::scenario::Say;
 use bica_shm_types::task::{Game, Requester};
-use bica_shm_types::{ScenarioState, ServoStates};
+use bica_shm_types::{ScenarioState, ServoStates, WorldTruth};
 use bica_tests::session::{ALL_GAMES, Follow, config, describe, short_plan};
 use bica_tests::{System, as_nobody, running};
 
@@ -27,13 +30,24 @@ fn a_short_session_of_the_four_games_is_played_and_every_trial_recorded() {
         .tempdir()
         .unwrap();
     let plan = short_plan(dir.path(), &ALL_GAMES, 2);
-    let sys = System::new("session", &config(&plan, ""));
+    let voice = dir.path().join("voice");
+    let sys = System::new(
+        "session",
+        &config(
+            &plan,
+            &format!(
+                ", \"--voice\", \"espeak\", \"--voice-wav\", \"{}\"",
+                voice.display()
+            ),
+        ),
+    );
     let ipc = sys.ipc("test");
     let mut follow = Follow {
         states: sys.subscriber::<ScenarioState>(&ipc, "scenario_state"),
         last: None,
     };
     let mut servos = sys.subscriber::<ServoStates>(&ipc, "servo_states");
+    let mut truths = sys.subscriber::<WorldTruth>(&ipc, "world_truth");
     let mut sup = sys.supervisor();
     sup.wait_json("every daemon running", START, |v| {
         v["event"] == "status"
@@ -61,6 +75,17 @@ fn a_short_session_of_the_four_games_is_played_and_every_trial_recorded() {
     for p in [Phase::Waiting, Phase::Reacting, Phase::Demonstrating] {
         assert!(phases.contains(&(p as u32)), "never {}", p.name());
     }
+
+    // the world heard every utterance: each game's name, each trial's prompt and its
+    // feedback, and the farewell
+    let mut heard = (0, 0);
+    bica_tests::wait_until("the farewell heard", Duration::from_secs(30), || {
+        while let Some(t) = truths.receive().unwrap() {
+            heard = (t.payload().heard, t.payload().heard_kind);
+        }
+        heard.1 == Say::Farewell as u32
+    });
+    assert_eq!(heard.0, 4 + 2 * 8 + 1, "utterances heard");
 
     sup.signal(libc::SIGTERM);
     assert!(
@@ -120,6 +145,23 @@ fn a_short_session_of_the_four_games_is_played_and_every_trial_recorded() {
         }
     }
     assert!(requests.windows(2).all(|w| w[0] < w[1]), "{requests:?}");
+    // and espeak-ng spoke each prompt and each feedback into the session's recording
+    for (r, (_, _, _, outcome)) in requests.iter().zip(&recorded) {
+        let kind = if *outcome == "time-out" {
+            "timeout"
+        } else {
+            outcome
+        };
+        for k in ["prompt", kind] {
+            let wav = voice.join(format!("session-{}-request-{r}-{k}.wav", session.id));
+            let bytes = std::fs::read(&wav).unwrap_or_else(|e| panic!("{}: {e}", wav.display()));
+            assert!(
+                bytes.starts_with(b"RIFF") && bytes.len() > 4_000,
+                "{}",
+                wav.display()
+            );
+        }
+    }
     // `bica run` said each trial as it finished, as the history has it, and the end
     let said: Vec<serde_json::Value> = sup
         .json_lines()

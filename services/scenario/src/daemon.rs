@@ -18,7 +18,8 @@
 //!
 //! Daemon options go after `--` (`daemons.scenario.args`): `--session FILE` (a session plan
 //! over the embedded default), `--history FILE` (default `$XDG_STATE_HOME/bica/history.db`),
-//! `--open-session continue|close` (what to do with a session a killed daemon left open).
+//! `--open-session continue|close` (what to do with a session a killed daemon left open),
+//! `--voice auto|espeak|log` (how the robot speaks: [`crate::voice`]).
 
 use std::path::PathBuf;
 
@@ -28,10 +29,11 @@ use bica_runtime::clock::now_ns;
 use bica_runtime::faults::faults;
 use bica_runtime::{FramePublisher, FrameSubscriber, Setup, Task, Tick};
 use bica_shm_types::scenario::Phase;
+use bica_shm_types::scenario::Say;
 use bica_shm_types::task::Requester;
 use bica_shm_types::{
     ActionSelection, GestureRequest, LimbicState, PerceptFrame, ScenarioState, ServoStates,
-    TaskRequest,
+    TaskRequest, Utterance,
 };
 use clap::Parser;
 
@@ -40,6 +42,7 @@ use crate::record::{LimbicRecord, Record, Recorder, TrialRecord};
 use crate::resume::{self, OnOpen, Opened};
 use crate::session::{Ask, Runner, Seen, Step};
 use crate::trial::Scored;
+use crate::voice::{self, Out, Speech, Voice};
 
 /// How long a scored trial waits for the limbic system's reaction (its event and the basal
 /// ganglia's choice after it) before it is recorded without it.
@@ -61,6 +64,13 @@ pub struct Options {
     /// What to do with a session a killed daemon left open.
     #[arg(long, value_enum, default_value_t = OnOpen::Continue)]
     pub open_session: OnOpen,
+    /// How the robot speaks its prompts and feedback.
+    #[arg(long, value_enum, default_value_t = Speech::Auto)]
+    pub voice: Speech,
+    /// Speak into a WAV file per utterance in this directory (made private to you) instead of
+    /// to the speakers: a recording of the session. Needs espeak-ng.
+    #[arg(long, value_name = "DIR")]
+    pub voice_wav: Option<PathBuf>,
 }
 
 /// The default history: `$XDG_STATE_HOME/bica/history.db`, else under `~/.local/state`.
@@ -171,6 +181,10 @@ pub struct Scenario {
     tasks: FramePublisher<TaskRequest>,
     shows: FramePublisher<GestureRequest>,
     states: FramePublisher<ScenarioState>,
+    speech: FramePublisher<Utterance>,
+    voice: Voice,
+    /// Utterances so far (the last one's number).
+    utterances: u32,
     percept: Option<PerceptFrame>,
     limbic_view: Option<LimbicView>,
     action_tick: Option<u64>,
@@ -210,6 +224,33 @@ impl Scenario {
         Ok(())
     }
 
+    /// Says `text`: an `Utterance` frame for whoever listens, and the voice speaks it.
+    fn say(&mut self, kind: Say, request: u32, text: &'static str, now: u64) -> anyhow::Result<()> {
+        self.utterances += 1;
+        let number = self.utterances;
+        self.speech.publish(now, |u| {
+            u.number = number;
+            u.kind = kind as u32;
+            u.request = request;
+            u.text.set(text);
+        })?;
+        self.voice.say(self.session, request, kind, text);
+        Ok(())
+    }
+
+    /// A trial's first words: the game's name when it begins, then what to do.
+    fn announce(&mut self, ask: &Ask, now: u64) -> anyhow::Result<()> {
+        if ask.trial == 0 {
+            self.say(Say::Game, ask.request, voice::game_intro(ask.game), now)?;
+        }
+        self.say(
+            Say::Prompt,
+            ask.request,
+            voice::prompt(ask.game, ask.gesture),
+            now,
+        )
+    }
+
     /// Hands a record to the writer, or keeps it for the next tick.
     fn record(&mut self, r: Record) {
         if let Err(r) = self.recorder.push(r) {
@@ -221,6 +262,8 @@ impl Scenario {
         match step {
             Step::Wait => {}
             Step::Demonstrate(ask) => {
+                // the words with the showing; the request follows it
+                self.announce(&ask, now)?;
                 self.demo_started = false;
                 self.shows.publish(now, |g| {
                     g.request = ask.request;
@@ -229,6 +272,9 @@ impl Scenario {
                 })?;
             }
             Step::Ask(ask) => {
+                if ask.shown.is_none() {
+                    self.announce(&ask, now)?;
+                }
                 let events = self.limbic_view.map_or(0, |l| l.events);
                 self.asked = Some((ask, now, events));
                 self.record(Record::Asked {
@@ -251,11 +297,21 @@ impl Scenario {
                     _ => (now, self.limbic_view.map_or(0, |l| l.events)),
                 };
                 let s = &mut self.score;
-                match scored {
-                    Scored::Correct(_) => (s.correct, s.last) = (s.correct + 1, 1),
-                    Scored::Incorrect(_) => (s.incorrect, s.last) = (s.incorrect + 1, 2),
-                    Scored::Timeout => (s.timeouts, s.last) = (s.timeouts + 1, 3),
-                }
+                let said = match scored {
+                    Scored::Correct(_) => {
+                        (s.correct, s.last) = (s.correct + 1, 1);
+                        Say::Correct
+                    }
+                    Scored::Incorrect(_) => {
+                        (s.incorrect, s.last) = (s.incorrect + 1, 2);
+                        Say::Incorrect
+                    }
+                    Scored::Timeout => {
+                        (s.timeouts, s.last) = (s.timeouts + 1, 3);
+                        Say::Timeout
+                    }
+                };
+                self.say(said, ask.request, voice::feedback(said), now)?;
                 let game = self.games.get(ask.game_index).copied().unwrap_or(0);
                 self.reaction = Some(Reaction {
                     record: TrialRecord {
@@ -281,6 +337,7 @@ impl Scenario {
             Step::Done => {
                 if !self.ended {
                     self.ended = true;
+                    self.say(Say::Farewell, 0, voice::feedback(Say::Farewell), now)?;
                     self.record(Record::End {
                         session: self.session,
                         abandoned: false,
@@ -432,6 +489,7 @@ impl Drop for Scenario {
             }
         }
         self.recorder.finish();
+        self.voice.finish();
         tracing::info!(
             session = self.session,
             recorded = self.recorder.recorded(),
@@ -491,6 +549,30 @@ pub fn build(setup: &Setup) -> anyhow::Result<Scenario> {
         );
     }
     let session_trials = plan.trials();
+    let espeak = match options.voice {
+        Speech::Log => None,
+        Speech::Auto => voice::find_espeak(),
+        Speech::Espeak => Some(voice::find_espeak().context(
+            "--voice espeak: espeak-ng is not on the PATH (install it, or use --voice log)",
+        )?),
+    };
+    let out = match (espeak, options.voice_wav) {
+        (Some(e), Some(dir)) => {
+            voice::private_dir(&dir).with_context(|| format!("--voice-wav {}", dir.display()))?;
+            Out::Wav(e, dir)
+        }
+        (None, Some(dir)) => anyhow::bail!(
+            "--voice-wav {}: needs espeak-ng (not on the PATH, or --voice log)",
+            dir.display()
+        ),
+        (Some(e), None) => Out::Speakers(e),
+        (None, None) => Out::Log,
+    };
+    match &out {
+        Out::Log => tracing::info!("no espeak-ng: the robot's words are logged"),
+        Out::Speakers(e) => tracing::info!(espeak = %e.display(), "the robot speaks"),
+        Out::Wav(_, d) => tracing::info!(dir = %d.display(), "the robot speaks into WAV files"),
+    }
     Ok(Scenario {
         runner: Runner::resume(plan, place.0, place.1, first_request, now),
         recorder: Recorder::start(history).context("starting the history's writer")?,
@@ -503,6 +585,9 @@ pub fn build(setup: &Setup) -> anyhow::Result<Scenario> {
         tasks: ipc.publisher(config.stream("task_request")?)?,
         shows: ipc.publisher(config.stream("gesture_request")?)?,
         states: ipc.publisher(config.stream("scenario_state")?)?,
+        speech: ipc.publisher(config.stream("speech")?)?,
+        voice: Voice::start(out).context("starting the voice")?,
+        utterances: 0,
         percept: None,
         limbic_view: None,
         action_tick: None,

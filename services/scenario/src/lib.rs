@@ -8,6 +8,7 @@
 //! - [`session`]: the session's course, game by game and trial by trial.
 //! - [`record`]: the trials on their way to the interaction history, off the loop.
 //! - [`resume`]: a new session, or the one a killed daemon left open.
+//! - [`voice`]: the robot's words, and the thread that speaks them.
 //! - [`daemon`]: the `bica-scenario` daemon's task.
 
 #![forbid(unsafe_code)]
@@ -19,3 +20,4 @@ pub mod record;
 pub mod resume;
 pub mod session;
 pub mod trial;
+pub mod voice;

@@ -13,7 +13,9 @@
 //!   process may use: see `bica_world::render::pool`), tracks skeletons, records audio, and
 //!   publishes the `KinectFrame` (written in place in shared memory), the `WorldTruth` behind it
 //!   and, a few times a second, the `WorldStatus`. It reads the newest `TaskRequest` (what the
-//!   people are asked to do) and `KinectCommand` (the tilt motor's target).
+//!   people are asked to do) and `KinectCommand` (the tilt motor's target), and hears the
+//!   robot's `Utterance`s: the truth names the last one (the people answer the request, not the
+//!   words: the world's children do not understand speech).
 
 #![forbid(unsafe_code)]
 
@@ -34,7 +36,7 @@ use bica_rt_config::SystemConfig;
 use bica_runtime::clock::{now_ns, sleep_until_ns};
 use bica_runtime::{FramePublisher, FrameSubscriber, Ipc, Task, Tick};
 use bica_shm_types::kinect::{FRAME_PERIOD_NS, KinectCommand};
-use bica_shm_types::{KinectFrame, TaskRequest, WorldStatus, WorldTruth};
+use bica_shm_types::{KinectFrame, TaskRequest, Utterance, WorldStatus, WorldTruth};
 use bica_world::render::pool::pinned_pool;
 use bica_world::scene::{Scene, StartPose};
 use bica_world::world::{BodyView, CameraSide, PhysicsSide, SERVOS, start_positions};
@@ -338,6 +340,8 @@ struct CameraLoop {
     status: FramePublisher<WorldStatus>,
     requests: FrameSubscriber<TaskRequest>,
     commands: FrameSubscriber<KinectCommand>,
+    /// The robot's voice: the room hears what it says.
+    speech: FrameSubscriber<Utterance>,
     port: String,
     _ipc: Ipc,
 }
@@ -372,6 +376,7 @@ impl CameraLoop {
             truth: ipc.publisher(config.stream("world_truth")?)?,
             status: ipc.publisher(config.stream("world_status")?)?,
             requests: ipc.subscriber(config.stream("task_request")?)?,
+            speech: ipc.subscriber(config.stream("speech")?)?,
             commands: ipc.subscriber(config.stream("kinect_command")?)?,
             port,
             _ipc: ipc,
@@ -384,6 +389,7 @@ impl CameraLoop {
         let mut next = epoch;
         let mut view = None;
         let mut request: Option<TaskRequest> = None;
+        let mut heard = (0u32, 0u32);
         let mut truth = <WorldTruth as bytemuck::Zeroable>::zeroed();
         let mut frames = 0u64;
         let mut last_fallen = false;
@@ -419,7 +425,11 @@ impl CameraLoop {
                     .us
                     .saturating_record(now_ns().saturating_sub(started) / 1_000);
             }
+            while let Some(u) = self.speech.receive()? {
+                heard = (u.payload().number, u.payload().kind);
+            }
             truth.kinect_seq = seq;
+            (truth.heard, truth.heard_kind) = heard;
             self.truth.publish(now, |t| *t = truth)?;
             frames += 1;
             if frames % STATUS_EVERY == 1 || body.status.fallen != last_fallen {
