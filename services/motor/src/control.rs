@@ -11,11 +11,11 @@
 //!
 //! The pointing gesture (thesis 3.3.2.2): a [`PointRequest`](bica_shm_types::PointRequest)'s
 //! target goes through the pointing regression ([`bica_hw::pointing`]) to the posture of the
-//! arm on the target's side; the arm's three servos move there from their readings on a
-//! minimum-jerk profile, hold it, and return to the goals they held before it. It obeys the same rules as
-//! the gestures: it starts only from servos read, its goals keep to the joint limits, the
-//! watchdog and the alarms stop it. A target the regression did not learn is refused (counted,
-//! nothing moves).
+//! arm on the target's side; the arm's three servos move there on a minimum-jerk profile from
+//! the goals they hold (each started at its servo's reading), hold it, and return to those
+//! goals. It obeys the same rules as the gestures: it starts only from servos read, its goals
+//! keep to the joint limits, the watchdog and the alarms stop it. A target the regression did
+//! not learn is refused (counted, nothing moves).
 //!
 //! ## Who moves the robot: the arbitration
 //! Three kinds of request reach the daemon, each naming who asked ([`Requester`]):
@@ -466,7 +466,7 @@ impl Control {
         self.gesture_from = self.seen.position;
     }
 
-    /// Starts the pending pointing once its arm's servos are read, from their readings; drops
+    /// Starts the pending pointing once its arm's servos are read, from their held goals; drops
     /// it if they are not read in [`START_WAIT_NS`].
     fn start_pending_point(&mut self, now_ns: u64) {
         let Some(p) = self.pending_point else {
@@ -777,7 +777,8 @@ impl Control {
                     [Kind::Feedback, Kind::Pointing]
                         .into_iter()
                         .filter_map(|k| self.waiting[k as usize].map(|w| (w.since_ns, k)))
-                        .filter(|&(since, _)| since >= a.started_ns)
+                        // asked after it started: one asked with it, or before, waits
+                        .filter(|&(since, _)| since > a.started_ns)
                         .max_by_key(|&(since, k)| (since, k as u8))
                         .map(|(_, k)| k)
                 }
@@ -1330,11 +1331,19 @@ mod tests {
             "nothing else played during it"
         );
         // then the one asked first of the two: both came in one tick, feedback first; the
-        // pointing waits for it (it was asked before the feedback started)
+        // pointing waits for it to end (it was asked before the feedback started)
         let next = r.run(5, |o| o.playing != 0);
         assert_eq!(next.last().unwrap().playing, Gesture::Clapping as u8 + 1);
         assert_eq!(next.last().unwrap().playing_for, Some(Requester::Limbic));
         let outs = r.run(1000, |o| o.playing == POINTING);
+        let clapping = outs
+            .iter()
+            .filter(|o| o.playing == Gesture::Clapping as u8 + 1)
+            .count();
+        assert!(
+            clapping > 50,
+            "the feedback played {clapping} ticks before the pointing"
+        );
         assert!(
             outs[..outs.len() - 1]
                 .iter()

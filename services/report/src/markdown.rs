@@ -136,11 +136,12 @@ pub fn render(title: &str, rows: &[TrialRow], t: &Tables, games: &[&str]) -> Str
     };
     let _ = writeln!(
         out,
-        "\n## Teacher against robot (paired t-tests)\n\nOver the {} participant(s) who played \
-         under both conditions, teacher minus robot:\n\n- ability score: {}\n- mean response \
-         time: {}\n",
+        "\n## Teacher against robot (paired t-tests)\n\nTeacher minus robot, per participant:\n\n\
+         - ability score, over the {} who played under both conditions: {}\n- mean response \
+         time, over the {} who achieved a trial under both: {}\n",
         t.paired_participants.len(),
         pair(&t.paired_ability),
+        t.paired_response_participants.len(),
         pair(&t.paired_response)
     );
     out

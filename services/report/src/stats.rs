@@ -83,7 +83,15 @@ pub fn one_way_anova(groups: &[&[f64]]) -> Result<Anova, StatsError> {
         within += g.iter().map(|x| (x - m).powi(2)).sum::<f64>();
     }
     let (df_between, df_within) = ((k - 1) as f64, (n - k) as f64);
-    if within == 0.0 {
+    // rounding leaves a trace of variance where there is none (three scores of 0.7): a sum
+    // within a few ulps of the values' own size is none
+    let scale = groups
+        .iter()
+        .flat_map(|g| g.iter())
+        .map(|x| x * x)
+        .sum::<f64>()
+        .max(f64::MIN_POSITIVE);
+    if within <= 1e-12 * scale {
         return Err(StatsError::NoVariance(
             "every value equals its group's mean".into(),
         ));
@@ -120,7 +128,9 @@ pub fn paired_t(a: &[f64], b: &[f64]) -> Result<PairedT, StatsError> {
     let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
     let m = mean(&d);
     let var = d.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64;
-    if var == 0.0 {
+    // as in the ANOVA: differences equal but for rounding (2/3 - 1/3 and 1 - 2/3) are equal
+    let scale = d.iter().map(|x| x * x).sum::<f64>() / n as f64;
+    if var <= 1e-12 * scale.max(f64::MIN_POSITIVE) {
         return Err(StatsError::NoVariance(
             "every pair differs by the same amount".into(),
         ));
@@ -206,6 +216,15 @@ mod tests {
         ));
         assert!(matches!(
             paired_t(&[2.0, 3.0], &[1.0, 2.0]),
+            Err(StatsError::NoVariance(_))
+        ));
+        // equal but for rounding
+        assert!(matches!(
+            paired_t(&[2.0 / 3.0, 1.0], &[1.0 / 3.0, 2.0 / 3.0]),
+            Err(StatsError::NoVariance(_))
+        ));
+        assert!(matches!(
+            one_way_anova(&[&[0.7, 0.7, 0.7], &[0.1 + 0.2, 0.3]]),
             Err(StatsError::NoVariance(_))
         ));
     }

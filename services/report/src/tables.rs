@@ -62,13 +62,15 @@ pub struct Tables {
     pub participants: BTreeMap<(String, String, String), Cell>,
     /// Per condition: the ANOVA of the participants' ability scores across the games.
     pub anova: BTreeMap<String, Result<Anova, StatsError>>,
-    /// Teacher against robot, over the participants who played both: their mean ability
+    /// Teacher against robot, over the participants who played under both: their ability
     /// score ...
     pub paired_ability: Result<PairedT, StatsError>,
-    /// ... and their mean response time.
+    /// ... and, over those who achieved a trial under both, their mean response time.
     pub paired_response: Result<PairedT, StatsError>,
-    /// The participants in each pair test, in order.
+    /// The participants of the ability test, in order ...
     pub paired_participants: Vec<String>,
+    /// ... and of the response-time test.
+    pub paired_response_participants: Vec<String>,
 }
 
 /// The tables of `rows`, with the games in the order `games` names them (others after).
@@ -121,7 +123,8 @@ pub fn tables(rows: &[TrialRow], games: &[&str]) -> Tables {
         e.total += cell.total;
         e.response_sum_s += cell.response_sum_s;
     }
-    let (mut names, mut ability, mut response) = (Vec::new(), [vec![], vec![]], [vec![], vec![]]);
+    let (mut names, mut ability) = (Vec::new(), [vec![], vec![]]);
+    let (mut response_names, mut response) = (Vec::new(), [vec![], vec![]]);
     let mut seen: Vec<&String> = per.keys().map(|(p, _)| p).collect();
     seen.dedup();
     for p in seen {
@@ -131,15 +134,16 @@ pub fn tables(rows: &[TrialRow], games: &[&str]) -> Tables {
         ) else {
             continue;
         };
-        if let (Some(at), Some(ar), Some(rt), Some(rr)) = (
-            t.ability(),
-            r.ability(),
-            t.mean_response_s(),
-            r.mean_response_s(),
-        ) {
+        // everyone who played under both is in the ability test (a child who achieved
+        // nothing under one condition most of all); only those with a response time under
+        // both can be in the response-time test
+        if let (Some(at), Some(ar)) = (t.ability(), r.ability()) {
             names.push(p.clone());
             ability[0].push(at);
             ability[1].push(ar);
+        }
+        if let (Some(rt), Some(rr)) = (t.mean_response_s(), r.mean_response_s()) {
+            response_names.push(p.clone());
             response[0].push(rt);
             response[1].push(rr);
         }
@@ -151,6 +155,7 @@ pub fn tables(rows: &[TrialRow], games: &[&str]) -> Tables {
         paired_ability: paired_t(&ability[0], &ability[1]),
         paired_response: paired_t(&response[0], &response[1]),
         paired_participants: names,
+        paired_response_participants: response_names,
     }
 }
 
@@ -246,5 +251,24 @@ mod tests {
         //   differences 0, -4/3, -1
         let r = t.paired_response.as_ref().unwrap();
         assert!((r.mean_difference - (-7.0 / 9.0)).abs() < 1e-12, "{r:?}");
+        assert_eq!(t.paired_response_participants, ["a1", "n1", "n2"]);
+    }
+
+    #[test]
+    fn a_child_who_achieved_nothing_under_one_condition_still_counts_in_the_ability_test() {
+        let rows = vec![
+            row("n1", "teacher", "peek-a-boo", Some(1.0)),
+            row("n1", "robot", "peek-a-boo", None),
+            row("n2", "teacher", "peek-a-boo", Some(1.0)),
+            row("n2", "robot", "peek-a-boo", Some(2.0)),
+            row("n3", "teacher", "peek-a-boo", None),
+            row("n3", "robot", "peek-a-boo", Some(3.0)),
+        ];
+        let t = tables(&rows, &["peek-a-boo"]);
+        assert_eq!(t.paired_participants, ["n1", "n2", "n3"]);
+        // differences 1, 0, -1: mean 0
+        assert_eq!(t.paired_ability.as_ref().unwrap().mean_difference, 0.0);
+        assert_eq!(t.paired_response_participants, ["n2"]);
+        assert!(t.paired_response.is_err(), "one pair");
     }
 }

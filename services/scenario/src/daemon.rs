@@ -153,7 +153,6 @@ struct Score {
     incorrect: u32,
     timeouts: u32,
     without_limbic: u32,
-    last: u32,
     done: u32,
     last_trial: Option<TrialRecord>,
 }
@@ -299,15 +298,15 @@ impl Scenario {
                 let s = &mut self.score;
                 let said = match scored {
                     Scored::Correct(_) => {
-                        (s.correct, s.last) = (s.correct + 1, 1);
+                        s.correct += 1;
                         Say::Correct
                     }
                     Scored::Incorrect(_) => {
-                        (s.incorrect, s.last) = (s.incorrect + 1, 2);
+                        s.incorrect += 1;
                         Say::Incorrect
                     }
                     Scored::Timeout => {
-                        (s.timeouts, s.last) = (s.timeouts + 1, 3);
+                        s.timeouts += 1;
                         Say::Timeout
                     }
                 };
@@ -398,16 +397,18 @@ impl Scenario {
             s.recorded = recorded.min(u64::from(u32::MAX)) as u32;
             s.backlog = backlog.min(u64::from(u32::MAX)) as u32;
             s.without_limbic = score.without_limbic;
-            s.last_outcome = score.last;
             s.trials_done = score.done;
             if let Some(t) = score.last_trial {
                 s.last_game = last_game;
                 s.last_trial = t.ordinal;
                 s.last_asked = t.asked.id();
-                let answered = match t.scored {
-                    Scored::Correct(a) | Scored::Incorrect(a) => Some(a),
-                    Scored::Timeout => None,
+                let (answered, outcome) = match t.scored {
+                    Scored::Correct(a) => (Some(a), 1),
+                    Scored::Incorrect(a) => (Some(a), 2),
+                    Scored::Timeout => (None, 3),
                 };
+                // the outcome of the trial the other `last_*` fields describe
+                s.last_outcome = outcome;
                 s.last_made = answered.map_or(bica_shm_types::percept::NONE, |a| a.gesture.id());
                 s.last_response_s = answered.map_or(0.0, |a| a.response_s);
                 if let Some(l) = &t.limbic {
@@ -472,8 +473,18 @@ impl Drop for Scenario {
     fn drop(&mut self) {
         // stopped (SIGTERM, SIGINT): what is finished is kept; a session cut short is
         // abandoned, not left open for a daemon to continue (that is for a killed one)
-        if let Some(r) = self.outbox.take() {
-            let _ = self.recorder.push(r);
+        // a trial scored and still waiting for its reaction is kept, without the snapshot
+        let pending = [
+            self.outbox.take(),
+            self.reaction.take().map(|re| Record::Trial(re.record)),
+        ];
+        for r in pending.into_iter().flatten() {
+            if self.recorder.push(r).is_err() {
+                tracing::warn!(
+                    session = self.session,
+                    "the history's queue is full at shutdown: a trial is not recorded"
+                );
+            }
         }
         if !self.ended {
             let end = Record::End {

@@ -5,7 +5,8 @@
 //! Nothing is lost to a slow or failing disk: a record the writer could not commit is kept and
 //! tried again a second later (each failure counted and logged), and a record the queue has no
 //! room for stays with the loop, which asks nothing new until it has gone (see
-//! [`Recorder::push`]). At shutdown the writer finishes the queue before it returns.
+//! [`Recorder::push`]). At shutdown the writer finishes the queue before it returns (it gives
+//! up, saying how many records it could not write, only after ten more failed commits).
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -188,6 +189,9 @@ impl Recorder {
             let (queue, counts, stop) = (queue.clone(), counts.clone(), stop.clone());
             bica_runtime::daemon::spawn_off_loop(WRITER_THREAD, move || {
                 let mut held: Option<Record> = None;
+                // failures since the stop: the writer gives up only on a disk that keeps
+                // failing after it was asked to finish
+                let mut at_stop = 0u32;
                 loop {
                     let Some(r) = held.take().or_else(|| queue.pop()) else {
                         if stop.load(Ordering::Acquire) {
@@ -212,9 +216,16 @@ impl Recorder {
                                 );
                             }
                             held = Some(r);
-                            if stop.load(Ordering::Acquire) && n > 10 {
-                                tracing::error!("giving up on the history at shutdown: {e}");
-                                return;
+                            if stop.load(Ordering::Acquire) {
+                                at_stop += 1;
+                                if at_stop > 10 {
+                                    tracing::error!(
+                                        "giving up on the history at shutdown: {e}; {} record(s) \
+                                         not written",
+                                        1 + queue.len()
+                                    );
+                                    return;
+                                }
                             }
                             std::thread::sleep(RETRY);
                         }

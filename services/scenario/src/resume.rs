@@ -9,14 +9,19 @@
 //!
 //! Requests are numbered above every number the history holds and above the last request on
 //! the stream, so that perception and the world never take a new request for an old one. The
-//! history notes each request when it is asked; one number is skipped after the highest, in
-//! case the daemon was killed between asking a request and noting it. (The stream's own last
+//! history notes each request when it is asked, through the writer's queue; the numbers that
+//! may have been asked and not yet noted when the daemon was killed (at most the queue's
+//! records and the one the loop holds, [`UNNOTED`]) are skipped. (The stream's own last
 //! request is gone when its publisher was killed: iceoryx2 keeps a publisher's history with
 //! the publisher.)
 
 use bica_history::{GameStart, History, HistoryError, SessionStart};
 
 use crate::plan::Plan;
+
+/// How many request numbers can have been asked without being noted in the history: one per
+/// record the writer's queue holds, and the one the loop keeps when the queue is full.
+pub const UNNOTED: u32 = crate::record::QUEUE as u32 + 1;
 
 /// What a starting daemon does with a session a killed daemon left open.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -59,7 +64,11 @@ pub fn open(
 ) -> Result<Opened, HistoryError> {
     let first_request = match (history.last_request()?, last_seen) {
         (None, 0) => 1,
-        (noted, seen) => noted.unwrap_or(0).max(seen).wrapping_add(2).max(1),
+        (noted, seen) => noted
+            .unwrap_or(0)
+            .max(seen)
+            .wrapping_add(UNNOTED + 1)
+            .max(1),
     };
     let mut open = history.open_sessions()?;
     let newest = match on_open {
@@ -207,13 +216,17 @@ mod tests {
         h.record_trial(first.games[1], &trial(0, 3, Outcome::Incorrect), None)
             .unwrap();
         // killed here; the next daemon, whose own plan differs, continues on the old one,
-        // above the last request on the stream (7) and in the history (3), one skipped
+        // above the last request on the stream (7) and in the history (3), past the numbers
+        // that may not have been noted
         let other = Plan::embedded();
         let again = open(&mut h, &other, OnOpen::Continue, 7, 20).unwrap();
         assert!(again.continued);
         assert_eq!(again.session, first.session);
         assert_eq!(again.plan, plan());
-        assert_eq!((again.place, again.first_request), ((1, 1), 9));
+        assert_eq!(
+            (again.place, again.first_request),
+            ((1, 1), 7 + UNNOTED + 1)
+        );
         assert_eq!(again.recorded, [3, 1, 1, 1]);
         // killed again; this time it is closed and a new session of the daemon's plan begun
         let fresh = open(&mut h, &other, OnOpen::Close, 0, 30).unwrap();
@@ -244,11 +257,11 @@ mod tests {
         }
         let next = open(&mut h, &plan(), OnOpen::Continue, 0, 20).unwrap();
         assert!(!next.continued);
-        assert_eq!(next.first_request, 6);
+        assert_eq!(next.first_request, 4 + UNNOTED + 1);
         // a request noted as asked whose trial never ended counts too
-        h.asked(next.session, 30).unwrap();
+        h.asked(next.session, 300).unwrap();
         let after = open(&mut h, &plan(), OnOpen::Continue, 0, 30).unwrap();
-        assert_eq!(after.first_request, 32);
+        assert_eq!(after.first_request, 300 + UNNOTED + 1);
         let states: Vec<String> = h
             .all_sessions()
             .unwrap()

@@ -118,6 +118,9 @@ pub struct Runner {
     trial: u32,
     next_request: u32,
     phase: Phase,
+    /// The number of the last answer refused: a percept repeats its latest answer until the
+    /// next, and one refused answer is refused once, then waited past like no answer.
+    refused: Option<u32>,
 }
 
 impl Runner {
@@ -137,6 +140,7 @@ impl Runner {
             trial,
             next_request: first_request.max(1),
             phase: Phase::Before(now_ns),
+            refused: None,
         };
         while r
             .plan
@@ -241,10 +245,15 @@ impl Runner {
                 self.ask(ask, now_ns)
             }
             Phase::Waiting { ask, since_ns } => {
-                let answer = seen.percept.map(|p| score(p, ask.request, ask.gesture));
+                let answer = seen
+                    .percept
+                    .map(|p| (p.answer, score(p, ask.request, ask.gesture)));
                 let (scored, perceived) = match answer {
-                    Some(Err(bad)) => return Step::Refused(bad),
-                    Some(Ok(Some(s))) => (s, true),
+                    Some((number, Err(bad))) if self.refused != Some(number) => {
+                        self.refused = Some(number);
+                        return Step::Refused(bad);
+                    }
+                    Some((_, Ok(Some(s)))) => (s, true),
                     _ => {
                         let limit = u64::from(ask.timeout_ms + NO_ANSWER_GRACE_MS) * 1_000_000;
                         if now_ns.saturating_sub(since_ns) < limit {
@@ -423,6 +432,26 @@ mod tests {
         assert_eq!(r.standing(), Some(a));
         let s = r.tick(2 * MS, heard(&answer(&a, Some(Gesture::HideFace))));
         assert!(matches!(s, Step::Scored { .. }));
+    }
+
+    #[test]
+    fn a_bad_answer_repeated_by_every_percept_is_refused_once_and_the_trial_still_times_out() {
+        let mut r = Runner::new(plan(), 1, 0);
+        let a = ask(&mut r, 0);
+        let mut bad = answer(&a, Some(Gesture::HideFace));
+        bad.response_time_s = f32::NAN;
+        assert!(matches!(r.tick(MS, heard(&bad)), Step::Refused(_)));
+        let limit = u64::from(a.timeout_ms + NO_ANSWER_GRACE_MS) * MS;
+        assert_eq!(r.tick(2 * MS, heard(&bad)), Step::Wait);
+        assert_eq!(r.tick(limit - 1, heard(&bad)), Step::Wait);
+        assert!(matches!(
+            r.tick(limit, heard(&bad)),
+            Step::Scored {
+                scored: Scored::Timeout,
+                perceived: false,
+                ..
+            }
+        ));
     }
 
     #[test]
