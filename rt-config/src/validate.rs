@@ -376,9 +376,13 @@ mod tests {
             "{order:?}"
         );
         assert!(at("world") < at("perception"), "{order:?}");
-        // the world, perception, limbic and motor from the defaults (the Kinect's test pattern
-        // is off), and the two here
+        // the scenario after everything it plays with
+        for d in ["perception", "limbic", "motor"] {
+            assert!(at(d) < at("scenario"), "{order:?}");
+        }
+        // the world, perception, limbic, motor and scenario from the defaults (the Kinect's
+        // test pattern is off), and the two here
         assert!(!order.iter().any(|d| d == "kinect"), "{order:?}");
-        assert_eq!(order.len(), 6, "{order:?}");
+        assert_eq!(order.len(), 7, "{order:?}");
     }
 }
