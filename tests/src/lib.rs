@@ -336,11 +336,13 @@ pub fn running(status: &serde_json::Value, name: &str) -> bool {
     daemon_in(status, name).is_some_and(|d| d["state"] == "running")
 }
 
-/// Waits for the supervisor's next status: `name` must be running and never restarted. Then
-/// stops the supervisor with SIGINT, which must exit cleanly.
+/// Waits for a supervisor status with `name` running (status lines printed while it was still
+/// starting may wait unread in the pipe), which must say it was never restarted. Then stops
+/// the supervisor with SIGINT, which must exit cleanly.
 pub fn stop_with_no_restart(mut sup: Proc, name: &str) {
-    let status = sup.wait_json("a status", SOON, |v| v["event"] == "status");
-    assert!(running(&status, name), "{status}");
+    let status = sup.wait_json(&format!("a status with {name} running"), SOON, |v| {
+        v["event"] == "status" && running(v, name)
+    });
     assert_eq!(daemon_in(&status, name).unwrap()["restarts"], 0, "{status}");
     sup.signal(libc::SIGINT);
     assert!(sup.wait_exit(SOON).success(), "{}", sup.transcript());
