@@ -5,6 +5,9 @@
 //! size (checked at compile time), and starts with a [`FrameHeader`]. Variable-length content is an
 //! array with a count next to it.
 
+#[macro_use]
+mod vocabulary;
+
 pub mod fixed_str;
 pub mod header;
 pub mod health;

@@ -8,50 +8,21 @@ use iceoryx2::prelude::ZeroCopySend;
 use crate::fixed_str::FixedStr;
 use crate::header::FrameHeader;
 
-/// Where a trial is (Appendix A's loop).
-#[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Phase {
-    /// Not playing yet (the session is being opened).
-    Starting = 0,
-    /// The robot shows the gesture (a demonstration).
-    Demonstrating = 1,
-    /// The request stands: waiting for the gesture or the time-out.
-    Waiting = 2,
-    /// Scored: waiting for the limbic system's reaction to the answer.
-    Reacting = 3,
-    /// Between trials.
-    Gap = 4,
-    /// Played to its end.
-    Done = 5,
-}
-
-impl Phase {
-    /// Every phase, by its number.
-    pub const ALL: [Phase; 6] = [
-        Phase::Starting,
-        Phase::Demonstrating,
-        Phase::Waiting,
-        Phase::Reacting,
-        Phase::Gap,
-        Phase::Done,
-    ];
-
-    /// The phase of a number, if it is one.
-    pub fn from_id(n: u32) -> Option<Phase> {
-        Self::ALL.get(n as usize).copied()
-    }
-
-    /// Its name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Phase::Starting => "starting",
-            Phase::Demonstrating => "demonstrating",
-            Phase::Waiting => "waiting",
-            Phase::Reacting => "reacting",
-            Phase::Gap => "gap",
-            Phase::Done => "done",
-        }
+vocabulary! {
+    /// Where a trial is (Appendix A's loop).
+    Phase {
+        /// Not playing yet (the session is being opened).
+        Starting = "starting",
+        /// The robot shows the gesture (a demonstration).
+        Demonstrating = "demonstrating",
+        /// The request stands: waiting for the gesture or the time-out.
+        Waiting = "waiting",
+        /// Scored: waiting for the limbic system's reaction to the answer.
+        Reacting = "reacting",
+        /// Between trials.
+        Gap = "gap",
+        /// Played to its end.
+        Done = "done",
     }
 }
 
@@ -117,39 +88,22 @@ pub struct ScenarioState {
 crate::impl_frame!(ScenarioState, "bica.ScenarioState", 1);
 crate::assert_frame_size!(ScenarioState, 32 + 8 + 22 * 4 + 32);
 
-/// What the robot says (its voice, thesis 4.3 and Appendix A: the prompts and "Correct" /
-/// "Incorrect").
-#[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Say {
-    /// A game begins: its name.
-    Game = 0,
-    /// A trial's request: what to do.
-    Prompt = 1,
-    /// The asked gesture was made.
-    Correct = 2,
-    /// Another gesture was made.
-    Incorrect = 3,
-    /// Nothing was made in time.
-    Timeout = 4,
-    /// The session is over.
-    Farewell = 5,
-}
-
-impl Say {
-    /// Every kind, by its number.
-    pub const ALL: [Say; 6] = [
-        Say::Game,
-        Say::Prompt,
-        Say::Correct,
-        Say::Incorrect,
-        Say::Timeout,
-        Say::Farewell,
-    ];
-
-    /// The kind of a number, if it is one.
-    pub fn from_id(n: u32) -> Option<Say> {
-        Self::ALL.get(n as usize).copied()
+vocabulary! {
+    /// What the robot says (its voice, thesis 4.3 and Appendix A: the prompts and "Correct" /
+    /// "Incorrect").
+    Say {
+        /// A game begins: its name.
+        Game = "game",
+        /// A trial's request: what to do.
+        Prompt = "prompt",
+        /// The asked gesture was made.
+        Correct = "correct",
+        /// Another gesture was made.
+        Incorrect = "incorrect",
+        /// Nothing was made in time.
+        Timeout = "timeout",
+        /// The session is over.
+        Farewell = "farewell",
     }
 }
 

@@ -161,7 +161,7 @@ impl Voice {
                                 "session-{}-request-{}-{}.wav",
                                 w.session,
                                 w.request,
-                                kind_name(w.kind)
+                                w.kind.name()
                             ));
                             speak(espeak, text, Some(&file))
                         }
@@ -212,18 +212,6 @@ impl Voice {
 impl Drop for Voice {
     fn drop(&mut self) {
         self.finish();
-    }
-}
-
-/// A kind's name in a recording's file name.
-fn kind_name(k: Say) -> &'static str {
-    match k {
-        Say::Game => "game",
-        Say::Prompt => "prompt",
-        Say::Correct => "correct",
-        Say::Incorrect => "incorrect",
-        Say::Timeout => "timeout",
-        Say::Farewell => "farewell",
     }
 }
 
