@@ -160,5 +160,5 @@ fn a_whole_session_on_the_loop_does_not_allocate() {
         let answered = r.trial.request % 3 != 0;
         assert_eq!(r.limbic.is_some(), answered, "{r:?}");
     }
-    assert_eq!(state.without_limbic, plan.trials() - u32::from(answers));
+    assert_eq!(state.without_limbic, plan.trials() - answers);
 }
