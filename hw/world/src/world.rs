@@ -275,6 +275,11 @@ impl CameraSide {
         &self.people
     }
 
+    /// Draws the colour image (the default) or not ([`Renderer::set_colour`]).
+    pub fn set_colour(&mut self, on: bool) {
+        self.renderer.set_colour(on);
+    }
+
     /// The renderer (its label and z images of the last frame).
     pub fn renderer(&self) -> &Renderer {
         &self.renderer

@@ -30,6 +30,7 @@ mod perception_pictures;
 mod perception_pointing_cmd;
 mod perception_watch;
 mod report_cmd;
+mod study_cmd;
 mod world_cmd;
 
 #[derive(Debug, Parser)]
@@ -111,6 +112,10 @@ enum Command {
     /// the mean response time and the rehabilitation rate, the ANOVA across the games and the
     /// paired t-tests between the teacher's and the robot's commands.
     Report(report_cmd::ReportArgs),
+    /// The thesis's study in simulated time (16 children under the teacher's and the robot's
+    /// commands, the four games, ten trials each) through bica's own components: a new
+    /// interaction history, its report, and what was measured against what the children did.
+    Study(study_cmd::StudyArgs),
     /// Measure the system.
     Bench {
         #[command(subcommand)]
@@ -269,6 +274,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Report(args) => {
             let file = report_cmd::run(&args)?;
             outln!("wrote {}", file.display())?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Study(args) => {
+            // progress on stderr as each session ends; the files written on stdout
+            let files = study_cmd::run(&args, &|line| eprintln!("{line}"))?;
+            for f in files {
+                outln!("wrote {}", f.display())?;
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Limbic { command } => {

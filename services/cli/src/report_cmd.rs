@@ -64,7 +64,17 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<PathBuf> {
     if chosen.is_empty() {
         anyhow::bail!("{} holds no session yet", path.display());
     }
-    let rows = history.rows(Some(&chosen))?;
+    write_report(&history, &chosen, &args.out)
+}
+
+/// Writes `out/report.md` on the sessions `chosen` of `history` (`out` made private to you);
+/// returns the file written.
+pub(crate) fn write_report(
+    history: &History,
+    chosen: &[i64],
+    out: &std::path::Path,
+) -> anyhow::Result<PathBuf> {
+    let rows = history.rows(Some(chosen))?;
     let games: Vec<&str> = Game::ALL.iter().map(|g| g.name()).collect();
     let tables = bica_report::tables::tables(&rows, &games);
     let title = if chosen.len() == 1 {
@@ -73,10 +83,10 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<PathBuf> {
         format!("bica session report: {} sessions", chosen.len())
     };
     let text = bica_report::markdown::render(&title, &rows, &tables, &games);
-    bica_os::fs::create_private_dir_all(&args.out)
-        .with_context(|| format!("creating the output directory {}", args.out.display()))?;
-    crate::world_cmd::check_own_directory(&args.out)?;
-    let file = args.out.join("report.md");
+    bica_os::fs::create_private_dir_all(out)
+        .with_context(|| format!("creating the output directory {}", out.display()))?;
+    crate::world_cmd::check_own_directory(out)?;
+    let file = out.join("report.md");
     bica_os::fs::write_private_atomically(&file, text.as_bytes())
         .with_context(|| format!("writing {}", file.display()))?;
     Ok(file)

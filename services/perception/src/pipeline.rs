@@ -94,6 +94,27 @@ impl Pipeline {
         &self.cortex
     }
 
+    /// One frame seen for the person only: the depth image, the skeleton, the gesture and the
+    /// face, the stages a partner's answer is made of; no table, objects or pointing. What
+    /// `bica study` runs, whose games ask for gestures only. Needs the depth image alone.
+    pub fn see_person(&mut self, frame: &KinectFrame) -> Result<Sight, BadFrame> {
+        use bica_shm_types::kinect::flags;
+        if frame.flags & flags::HAS_DEPTH == 0 {
+            return Err(BadFrame::NoImages(frame.flags));
+        }
+        let _ = self.depth.convert(&frame.depth);
+        Ok(Sight {
+            table: Err(NoTable::NotLooked),
+            objects: [None; MAX_SEEN],
+            count: 0,
+            pointing: None,
+            pointed: None,
+            person: self
+                .person
+                .see(tracked_person(frame), up_of(frame), &self.depth),
+        })
+    }
+
     /// One frame seen.
     pub fn see(&mut self, frame: &KinectFrame) -> Result<Sight, BadFrame> {
         use bica_shm_types::kinect::flags;

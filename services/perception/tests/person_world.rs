@@ -55,3 +55,38 @@ fn the_childs_answers_and_face_are_seen_on_new_seeds() {
         total.held_share()
     );
 }
+
+/// The pipeline seeing a frame for the person only sees the same person as the whole pipeline,
+/// frame by frame, and from the depth image alone (the colour image left black).
+#[test]
+fn seeing_for_the_person_only_sees_the_same_person() {
+    use bica_perception::pipeline::Pipeline;
+    use bica_perception::play::{Play, PlaySettings, scene};
+    use bica_perception::temporal::models::Models;
+    let (models, people) = (
+        Models::embedded().unwrap(),
+        PeopleModels::embedded().unwrap(),
+    );
+    let mut whole = Pipeline::new(models.clone(), people.clone());
+    let mut person = Pipeline::new(models, people);
+    let mut play = Play::new(
+        scene(7101, ChildProfile::Adhd).unwrap(),
+        7101,
+        PlaySettings::default(),
+    )
+    .unwrap();
+    let mut seen = 0;
+    let mut bare: Box<bica_shm_types::KinectFrame> = bytemuck::zeroed_box();
+    for _ in 0..200 {
+        let f = play.step();
+        let a = whole.see(f.kinect).unwrap();
+        bytemuck::bytes_of_mut(&mut *bare).copy_from_slice(bytemuck::bytes_of(f.kinect));
+        bare.rgb.fill(0);
+        bare.flags &= !bica_shm_types::kinect::flags::HAS_RGB;
+        let b = person.see_person(&bare).unwrap();
+        assert_eq!(a.person, b.person, "frame {}", f.index);
+        assert_eq!(b.count, 0);
+        seen += usize::from(b.person.is_some());
+    }
+    assert!(seen > 150, "a person in {seen} of 200 frames");
+}

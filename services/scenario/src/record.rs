@@ -142,8 +142,8 @@ pub fn rows(t: &TrialRecord) -> (Trial, Option<LimbicSnapshot>) {
     (trial, limbic)
 }
 
-/// Writes one record; the error says why it could not be committed.
-fn write(history: &mut History, r: &Record) -> Result<(), bica_history::HistoryError> {
+/// Writes one record in its own transaction; the error says why it could not be committed.
+pub fn write(history: &mut History, r: &Record) -> Result<(), bica_history::HistoryError> {
     match r {
         Record::Asked { session, request } => history.asked(*session, *request)?,
         Record::Trial(t) => {

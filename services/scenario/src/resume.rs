@@ -102,7 +102,23 @@ pub fn open(
             }
         }
     }
-    let start = SessionStart {
+    let start = session_start(plan, now_ns);
+    let (session, games) = history.begin_session(&start)?;
+    Ok(Opened {
+        session,
+        games,
+        plan: plan.clone(),
+        place: (0, 0),
+        first_request,
+        continued: false,
+        recorded: [0; 4],
+        abandoned,
+    })
+}
+
+/// The history's record of a session of `plan` starting at `now_ns`.
+pub fn session_start(plan: &Plan, now_ns: u64) -> SessionStart {
+    SessionStart {
         participant: plan.participant.clone(),
         group: plan.group.name().to_owned(),
         asker: plan.asker.name().to_owned(),
@@ -118,18 +134,7 @@ pub fn open(
                 timeout_ms: g.timeout_ms,
             })
             .collect(),
-    };
-    let (session, games) = history.begin_session(&start)?;
-    Ok(Opened {
-        session,
-        games,
-        plan: plan.clone(),
-        place: (0, 0),
-        first_request,
-        continued: false,
-        recorded: [0; 4],
-        abandoned,
-    })
+    }
 }
 
 /// An open session's plan, the place after its last recorded trial, and its counts; `None`

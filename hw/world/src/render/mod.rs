@@ -125,6 +125,9 @@ pub struct Renderer {
     capacity: usize,
     /// The last colour temperature and its light colour.
     light: (f32, Vec3),
+    /// Whether the colour image is drawn (the depth, the labels and the pixel counts always
+    /// are).
+    colour: bool,
 }
 
 impl Renderer {
@@ -173,6 +176,7 @@ impl Renderer {
             projector_bins: Bins::default(),
             capacity: 0,
             light: (shade::WHITE_BALANCE_K, Vec3::ONE),
+            colour: true,
         };
         r.reserve(INITIAL_PRIMITIVES);
         r
@@ -198,6 +202,14 @@ impl Renderer {
             s.pixels.reserve(prims);
         }
         self.capacity = prims;
+    }
+
+    /// Draw the colour image (the default), or leave it as it is: for a consumer that reads
+    /// only the depth, the labels and the skeletons (`bica study`: the person's stages of
+    /// perception), a third of a frame's cost. The depth and the labels are the same bytes
+    /// either way (their noise does not depend on the colour's).
+    pub fn set_colour(&mut self, on: bool) {
+        self.colour = on;
     }
 
     /// The intrinsics it draws with.
@@ -354,6 +366,7 @@ impl Renderer {
             tris: &self.tris,
             normals: &self.normals,
             shading: &self.shading,
+            colour: self.colour,
         };
         let bands = self.intr.height.div_ceil(BAND_ROWS);
         self.bins.fill(&self.tris, bands, 0);
@@ -445,6 +458,7 @@ struct Resolve<'a> {
     tris: &'a [Tri],
     normals: &'a [TriNormal],
     shading: &'a [PrimShade],
+    colour: bool,
 }
 
 /// A triangle's world normal over its pixels.
@@ -530,8 +544,11 @@ impl Resolve<'_> {
             let run = c..e;
             c = e;
             if id == u32::MAX {
-                let black = self.srgb.at(0);
                 labels[run.clone()].fill(background);
+                if !self.colour {
+                    continue;
+                }
+                let black = self.srgb.at(0);
                 ir[run.clone()].fill(black);
                 ig[run.clone()].fill(black);
                 ib[run].fill(black);
@@ -542,6 +559,9 @@ impl Resolve<'_> {
             let normal = &self.normals[id as usize];
             labels[run.clone()].fill(sh.label);
             s.pixels[t.prim as usize] += run.len() as u32;
+            if !self.colour {
+                continue;
+            }
             let (a, d) = (sh.ambient, sh.direct);
             if let Some(n) = normal.flat {
                 // a flat face: the per-pixel normal is this one times 1/z, whose direction
@@ -586,6 +606,15 @@ impl Resolve<'_> {
             }
         }
         let at = y * w;
+        if self.colour {
+            self.colour_row(at, rgb, s);
+        }
+        self.depth_row(at, z, proj_rows, depth, s);
+    }
+
+    /// The row's colour levels with their noise, interleaved into `rgb`.
+    fn colour_row(&self, at: usize, rgb: &mut [u8], s: &mut RowScratch) {
+        let w = self.w;
         for k in 0..3 {
             let plane = k * w..(k + 1) * w;
             let (na, nb) = self
@@ -622,6 +651,18 @@ impl Resolve<'_> {
         {
             p.copy_from_slice(&[r, g, b]);
         }
+    }
+
+    /// The row's depth readings with their noise, and the IR projector's shadows.
+    fn depth_row(
+        &self,
+        at: usize,
+        z: &mut [f32],
+        proj_rows: [&[f32]; 2],
+        depth: &mut [u16],
+        s: &mut RowScratch,
+    ) {
+        let w = self.w;
         let (fx, scale) = (self.fx, self.depth_scale);
         // the projector's view is the buffer's width and the margin left of it that it skips
         let [above, below] = proj_rows;

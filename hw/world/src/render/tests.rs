@@ -285,6 +285,28 @@ fn the_same_inputs_give_the_same_bytes_whatever_the_threads() {
     assert!(rgb != a.rgb);
 }
 
+#[test]
+fn without_colour_the_depth_labels_and_counts_are_the_same_bytes() {
+    let scene = demo::bench_scene();
+    let mut r = Renderer::new(RGB);
+    let full = draw(&mut r, &scene.prims, &scene.camera, &scene.lighting, 5);
+    let counts = r.visible_pixels().to_vec();
+    let mut r = Renderer::new(RGB);
+    r.set_colour(false);
+    let bare = draw(&mut r, &scene.prims, &scene.camera, &scene.lighting, 5);
+    assert!(full.depth == bare.depth && full.labels == bare.labels);
+    assert_eq!(r.visible_pixels(), &counts[..]);
+    assert!(
+        bare.rgb.iter().all(|&b| b == 0),
+        "the colour image is left alone"
+    );
+    assert!(full.rgb.iter().any(|&b| b != 0));
+    // and back on: the colour again
+    r.set_colour(true);
+    let again = draw(&mut r, &scene.prims, &scene.camera, &scene.lighting, 5);
+    assert!(again.rgb == full.rgb);
+}
+
 /// Per label: the pixels the label image holds, and the pixels the renderer counted for the
 /// primitives carrying it.
 fn counts_by_label(r: &Renderer, prims: &[Primitive]) -> Vec<(u32, usize, usize)> {

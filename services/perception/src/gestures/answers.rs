@@ -3,8 +3,9 @@
 //! the request, or the request's time-out.
 //!
 //! - **Onset**: a gesture other than idle or distracted recognised with a probability of at
-//!   least [`MIN_PROBABILITY`] in `hold_frames` frames in a row; its onset is the run's first
-//!   frame, and the response time runs from the request to it.
+//!   least [`MIN_PROBABILITY`] in `hold_frames` frames in a row; its onset is where the body
+//!   began to move into it ([`super::onset`]: back from the run's first frame to the last
+//!   still frame, not before the request), and the response time runs from the request to it.
 //! - **Begun after the request**: a gesture the person was already making in the frame before
 //!   the request came (still holding the last answer, say) answers nothing until it has ended;
 //!   the same gesture made again afterwards counts. A gesture first seen in the request's own
@@ -23,6 +24,7 @@ use bica_shm_types::task::Gesture;
 
 use super::PersonSeen;
 use super::model::PeopleModels;
+use super::onset::Movement;
 
 /// The largest error.
 pub const MAX_ERROR: f32 = 100.0;
@@ -79,6 +81,8 @@ pub struct Answers {
     /// request from before it (which answers nothing until it ends).
     last: Option<Gesture>,
     carried: Option<Gesture>,
+    /// The recent postures, where the onset is found.
+    movement: Movement,
 }
 
 impl Answers {
@@ -92,6 +96,7 @@ impl Answers {
             count: 0,
             last: None,
             carried: None,
+            movement: Movement::new(),
         }
     }
 
@@ -109,6 +114,7 @@ impl Answers {
         request: &TaskRequest,
         seen: Option<&PersonSeen>,
     ) -> Option<Answer> {
+        self.movement.push(now_ns, seen.map(|s| &s.features));
         let made = seen.filter(|s| {
             s.probability >= MIN_PROBABILITY
                 && !matches!(s.gesture, Gesture::Idle | Gesture::Distracted)
@@ -154,7 +160,8 @@ impl Answers {
                 };
                 self.run = Some(run);
                 if run.frames >= self.hold_frames {
-                    let rt = run.start_ns.saturating_sub(asked.requested_ns) as f32 / 1e9;
+                    let onset = self.movement.start_of(run.start_ns, asked.requested_ns);
+                    let rt = onset.saturating_sub(asked.requested_ns) as f32 / 1e9;
                     let error = MAX_ERROR * (1.0 - run.asked_probability / run.frames as f32);
                     let error = error.clamp(0.0, MAX_ERROR);
                     return Some(self.finish(asked, Some(run.gesture), rt, error));

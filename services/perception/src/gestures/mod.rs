@@ -17,6 +17,7 @@
 pub mod answers;
 pub mod features;
 pub mod model;
+pub mod onset;
 pub mod scoring;
 pub mod training;
 

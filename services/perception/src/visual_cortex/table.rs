@@ -127,6 +127,9 @@ pub enum NoTable {
     /// No height holds enough points.
     #[error("no horizontal surface within reach ({0} points at the best height)")]
     TooFewPoints(u32),
+    /// The frame was seen for the person only ([`crate::pipeline::Pipeline::see_person`]).
+    #[error("the table was not looked for")]
+    NotLooked,
 }
 
 /// Bins of the footprint's histograms: 1 cm over +-4 m.
