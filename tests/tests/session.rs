@@ -111,7 +111,15 @@ fn a_short_session_of_the_four_games_is_played_and_every_trial_recorded() {
         assert_eq!(trials.len(), 2, "{name}: {trials:?}");
         for (k, (t, limbic)) in trials.iter().enumerate() {
             assert_eq!(t.ordinal, k as u32);
-            assert_eq!(t.asked, g.asked()[k].name(), "{name} trial {k}");
+            // stand-up sit-down asks a seated child (as each begins) to stand, a standing
+            // one to sit; the other games ask their gestures in turn
+            let expected = if g == Game::StandUpSitDown {
+                let stood = k > 0 && trials[k - 1].0.recognised.as_deref() == Some("stand-up");
+                if stood { "sit-down" } else { "stand-up" }
+            } else {
+                g.asked()[k].name()
+            };
+            assert_eq!(t.asked, expected, "{name} trial {k}");
             match t.outcome {
                 Outcome::Timeout => assert!(t.response_s.is_none() && t.recognised.is_none()),
                 o => {

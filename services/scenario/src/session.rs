@@ -2,7 +2,12 @@
 //! for one of the game's gestures, waited for until perception answers it (with the gesture
 //! made, or a time-out), scored, then the gap, then the next.
 //!
-//! A trial asks for the next of its game's [`Game::asked`] gestures. Where the robot is the
+//! A trial asks for the next of its game's [`Game::asked`] gestures, except in stand-up
+//! sit-down: there a seated child is asked to stand up and a standing one to sit down (asking a
+//! seated child to sit down asks for nothing anyone could see). The runner knows the child's
+//! posture from the answers it scored: seated at the session's start (the child is seated when
+//! the session begins, as in the thesis's sessions), standing after a stand-up it recognised,
+//! seated after a sit-down. Where the robot is the
 //! game's demonstrator, it first shows the gesture ([`Step::Demonstrate`]); the request is made
 //! once the motor daemon says the demonstration is over (or after [`DEMONSTRATION_WAIT_MS`]),
 //! so the response time counts from the end of the showing. Stand-up sit-down is never
@@ -121,6 +126,8 @@ pub struct Runner {
     /// The number of the last answer refused: a percept repeats its latest answer until the
     /// next, and one refused answer is refused once, then waited past like no answer.
     refused: Option<u32>,
+    /// Whether the child sits, as the answers scored say.
+    seated: bool,
 }
 
 impl Runner {
@@ -141,6 +148,7 @@ impl Runner {
             next_request: first_request.max(1),
             phase: Phase::Before(now_ns),
             refused: None,
+            seated: true,
         };
         while r
             .plan
@@ -210,12 +218,17 @@ impl Runner {
                     return Step::Done;
                 };
                 let list = g.game.asked();
+                let gesture = match g.game {
+                    Game::StandUpSitDown if self.seated => Gesture::StandUp,
+                    Game::StandUpSitDown => Gesture::SitDown,
+                    _ => list[self.trial as usize % list.len()],
+                };
                 let ask = Ask {
                     request: self.next_request,
                     game_index: self.game,
                     game: g.game,
                     trial: self.trial,
-                    gesture: list[self.trial as usize % list.len()],
+                    gesture,
                     timeout_ms: g.timeout_ms,
                     asker: self.plan.asker,
                     role: g.role,
@@ -262,6 +275,13 @@ impl Runner {
                         (Scored::Timeout, false)
                     }
                 };
+                if let Scored::Correct(a) | Scored::Incorrect(a) = scored {
+                    match a.gesture {
+                        Gesture::StandUp => self.seated = false,
+                        Gesture::SitDown => self.seated = true,
+                        _ => {}
+                    }
+                }
                 self.advance(now_ns);
                 Step::Scored {
                     ask,
@@ -543,6 +563,35 @@ mod tests {
         let wait = u64::from(ROBOT_WAIT_MS) * MS;
         assert_eq!(r.tick(wait - 1, busy), Step::Wait);
         assert!(matches!(r.tick(wait, busy), Step::Ask(_)));
+    }
+
+    #[test]
+    fn stand_up_sit_down_asks_a_seated_child_to_stand_and_a_standing_one_to_sit() {
+        let plan = Plan::embedded()
+            .over(
+                "test",
+                "gap_ms = 0\n[[games]]\ngame = \"stand-up-sit-down\"\ntrials = 5\n",
+            )
+            .unwrap();
+        let mut r = Runner::new(plan, 1, 0);
+        // seated at the start: stand up; not done (a time-out) keeps them seated
+        let a = ask(&mut r, 0);
+        assert_eq!(a.gesture, Gesture::StandUp);
+        assert!(matches!(
+            r.tick(MS, heard(&answer(&a, None))),
+            Step::Scored { .. }
+        ));
+        let b = ask(&mut r, 2 * MS);
+        assert_eq!(b.gesture, Gesture::StandUp);
+        r.tick(3 * MS, heard(&answer(&b, Some(Gesture::StandUp))));
+        // standing: sit down; a wrong answer that stands them up or sits them down counts too
+        let c = ask(&mut r, 4 * MS);
+        assert_eq!(c.gesture, Gesture::SitDown);
+        r.tick(5 * MS, heard(&answer(&c, Some(Gesture::ArmsUp))));
+        let d = ask(&mut r, 6 * MS);
+        assert_eq!(d.gesture, Gesture::SitDown);
+        r.tick(7 * MS, heard(&answer(&d, Some(Gesture::SitDown))));
+        assert_eq!(ask(&mut r, 8 * MS).gesture, Gesture::StandUp);
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //!
 //! On a new request (a new `request` number) the person draws, from their profile's figures
 //! for the game and the asker ([`super::profiles`]), whether they will do what is asked and
-//! their response time, counted from the first update that shows them the request. After it
+//! their response time, counted from the first update that shows them the request (a person
+//! asked for the gesture they are making answers at once: it is begun again and held). After it
 //! they perform the asked gesture (and say the asked word); if they fail, they perform a wrong
 //! gesture of the same game (and say a wrong word of the same kind), or else do nothing asked,
 //! distracted, until the request's time-out. A teacher (role) answers only the teacher's
@@ -298,6 +299,25 @@ impl Person {
         let object = (r.object != NONE && (r.object as usize) < self.object_count)
             .then_some(r.object as usize);
         let word = (r.word != NONE).then(|| Word::from_id(r.word)).flatten();
+        let timeout = if r.timeout_ms > 0 {
+            f64::from(r.timeout_ms) / 1000.0
+        } else {
+            DEFAULT_TIMEOUT_S
+        };
+        if self.gesture == asked && self.walk.is_none() && object.is_none() {
+            // asked for what they are doing (showing the face as they reveal it): the answer is
+            // there at once, the gesture begun again and held
+            self.pending = Some(Pending {
+                request: r.request,
+                due_s: t,
+                gesture: Some(asked),
+                object: None,
+                correct: true,
+                word,
+                timeout_s: t + timeout,
+            });
+            return;
+        }
         let f = profiles::figures(self.profile, game, asker);
         let scripted = self.script.last().map(|&last| {
             let o = self.script.get(self.taken).copied().unwrap_or(last);
@@ -309,11 +329,6 @@ impl Person {
             None => profiles::draw_success(&mut self.rng, &f),
         };
         let rt = profiles::draw_response_s(&mut self.rng, self.profile, &f);
-        let timeout = if r.timeout_ms > 0 {
-            f64::from(r.timeout_ms) / 1000.0
-        } else {
-            DEFAULT_TIMEOUT_S
-        };
         let (gesture, obj, correct, said) = if success {
             (Some(asked), object, true, word)
         } else if scripted.map_or_else(
@@ -360,13 +375,21 @@ impl Person {
             let o = (object.unwrap_or(0) + k) % self.object_count;
             return (asked, Some(o));
         }
+        // not the posture the person is in already: a seated child cannot sit down, nor a
+        // standing one stand up, for all to see
+        let seated = self.seated;
+        let possible = |g: &Gesture| match *g {
+            Gesture::SitDown => !seated && *g != asked,
+            Gesture::StandUp => seated && *g != asked,
+            _ => *g != asked,
+        };
         let list = game.gestures();
-        let n = list.iter().filter(|g| **g != asked).count();
+        let n = list.iter().filter(|g| possible(g)).count();
         if n == 0 {
             return (Gesture::Distracted, None);
         }
         let k = self.rng.random_range(0..n);
-        let g = list.iter().copied().filter(|g| *g != asked).nth(k);
+        let g = list.iter().copied().filter(|g| possible(g)).nth(k);
         (g.unwrap_or(Gesture::Distracted), None)
     }
 

@@ -275,6 +275,26 @@ fn clapping_brings_the_hands_together_again_and_again() {
 }
 
 #[test]
+fn asked_for_the_gesture_being_made_a_child_answers_at_once_and_holds_it() {
+    let (_, mut p) = perform(Gesture::HideFace, true, None);
+    let mut t = p.gesture_started_s();
+    while p.gesture() == Gesture::HideFace && t < 20.0 {
+        t += 0.1;
+        p.update(t, None);
+    }
+    assert_eq!(p.gesture(), Gesture::ShowFace, "the face revealed");
+    // "show your face" as it is shown: answered in that update, right, and held again
+    let r = request(2, Game::PeekABoo, Gesture::ShowFace, None, Asker::Robot);
+    t += 0.1;
+    p.update(t, Some(&r));
+    let a = p.answer().expect("answered at once");
+    assert!(a.correct && a.gesture == Gesture::ShowFace && a.request == 2);
+    assert!((a.onset_s - t).abs() < 1e-9);
+    p.update(t + 0.9, Some(&r));
+    assert_eq!(p.gesture(), Gesture::ShowFace, "held after the answer");
+}
+
+#[test]
 fn hiding_the_face_is_followed_by_showing_it() {
     let (_, mut p) = perform(Gesture::HideFace, true, None);
     let mut t = p.gesture_started_s();

@@ -9,7 +9,8 @@
 //! - **Begun after the request**: a gesture the person was already making in the frame before
 //!   the request came (still holding the last answer, say) answers nothing until it has ended;
 //!   the same gesture made again afterwards counts. A gesture first seen in the request's own
-//!   frame counts from there, with a response time of 0.
+//!   frame counts from there, with a response time of 0; so does the asked gesture itself,
+//!   when the person is making it as the request comes (showing the face as they reveal it).
 //! - **Error**: how far the answer is from what was asked: 100 times one minus the asked
 //!   gesture's mean probability over the run (0 for a clear right answer, 100 for a clear wrong
 //!   one), the amygdala's `e` (eq 4.2 reads it as larger-is-worse; its valence is 0 at e = 18).
@@ -124,7 +125,8 @@ impl Answers {
             return None;
         }
         if self.asked.is_none_or(|a| a.number != request.request) {
-            self.carried = before;
+            // a gesture carried over answers nothing until it ends, unless it is the one asked
+            self.carried = before.filter(|g| Some(*g) != Gesture::from_id(request.gesture));
             self.asked = Gesture::from_id(request.gesture).map(|gesture| Asked {
                 number: request.request,
                 gesture,
@@ -332,6 +334,20 @@ mod tests {
         let clap = seen(Gesture::Clapping, 1.0);
         assert_eq!(a.observe(2000 * MS, &r3, Some(&clap)), None);
         assert!(a.observe(2033 * MS, &r3, Some(&clap)).unwrap().correct);
+    }
+
+    #[test]
+    fn the_asked_gesture_already_made_as_the_request_comes_answers_it_at_once() {
+        let mut a = Answers::new(2);
+        let show = seen(Gesture::ShowFace, 1.0);
+        // the face shown before request 1 comes, and still as it does
+        let r0 = TaskRequest::none();
+        assert_eq!(a.observe(900 * MS, &r0, Some(&show)), None);
+        let r1 = request(1, Gesture::ShowFace, 1000);
+        assert_eq!(a.observe(1000 * MS, &r1, Some(&show)), None);
+        let got = a.observe(1033 * MS, &r1, Some(&show)).unwrap();
+        assert!(got.correct);
+        assert_eq!(got.response_time_s, 0.0);
     }
 
     #[test]
