@@ -24,6 +24,9 @@ use crate::truth::TrueAnswer;
 
 /// How many standard errors a measurement may be from the truth.
 pub const WITHIN: f64 = 2.0;
+/// The fewest achieved trials whose mean response time is judged: the standard error of fewer
+/// says little (two close values give almost none).
+pub const MIN_JUDGED: usize = 5;
 
 /// One cell: a group, a condition, a game.
 #[derive(Debug, Clone, PartialEq)]
@@ -78,8 +81,11 @@ impl Cell {
         (mean(&self.measured_rt), mean(&self.true_rt))
     }
 
-    /// The true mean response time's standard error (two achieved trials at least).
+    /// The true mean response time's standard error ([`MIN_JUDGED`] achieved trials at least).
     pub fn response_se(&self) -> Option<f64> {
+        if self.true_rt.len() < MIN_JUDGED {
+            return None;
+        }
         Some(sd(&self.true_rt)? / (self.true_rt.len() as f64).sqrt())
     }
 
@@ -111,6 +117,32 @@ pub struct Agreement {
 }
 
 impl Agreement {
+    /// Every cell of `asker`'s condition (both with `None`) added up, as one.
+    pub fn pooled(&self, asker: Option<Asker>) -> Cell {
+        let mut all = Cell {
+            group: "all",
+            asker: asker.unwrap_or(Asker::Robot),
+            game: Game::PeekABoo,
+            trials: 0,
+            measured_achieved: 0,
+            true_achieved: 0,
+            measured_rt: Vec::new(),
+            true_rt: Vec::new(),
+        };
+        for c in self
+            .cells
+            .iter()
+            .filter(|c| asker.is_none_or(|a| a == c.asker))
+        {
+            all.trials += c.trials;
+            all.measured_achieved += c.measured_achieved;
+            all.true_achieved += c.true_achieved;
+            all.measured_rt.extend(&c.measured_rt);
+            all.true_rt.extend(&c.true_rt);
+        }
+        all
+    }
+
     /// The cells whose ability, and whose response time, disagree beyond sampling error.
     pub fn disagreeing(&self) -> (Vec<&Cell>, Vec<&Cell>) {
         (
@@ -245,6 +277,28 @@ pub fn markdown(a: &Agreement) -> String {
                 f(c.response_se()),
             );
         }
+        let p = a.pooled(Some(asker));
+        let (m, t) = p.ability();
+        let (mr, tr) = p.response();
+        let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
+        let _ = writeln!(
+            s,
+            "| **all** | | {} | {}/{} ({m:.2}) | {}/{} ({t:.2}) | {:.2} | {} | {} | {} | {} |",
+            p.trials,
+            p.measured_achieved,
+            p.trials,
+            p.true_achieved,
+            p.trials,
+            p.ability_se(),
+            f(mr),
+            f(tr),
+            f(p.response_se()),
+            if p.ability_agrees() && p.response_agrees() != Some(false) {
+                "yes"
+            } else {
+                "**no**"
+            },
+        );
         s.push('\n');
     }
     let _ = writeln!(

@@ -1,11 +1,12 @@
 //! A small study through the whole chain (the world's children, perception's person stages, the
 //! limbic system, the scenario's course), written into a real SQLite history: every session and
 //! trial is there with its limbic snapshot, and what perception and the scenario measured agrees
-//! with what the children did (the truth frames), trial by trial and cell by cell.
+//! with what the children did (the truth frames), trial by trial and pooled over the games.
 
 use std::sync::atomic::AtomicBool;
 
 use bica_history::History;
+use bica_shm_types::task::Asker;
 use bica_study::agreement::{WITHIN, agreement};
 use bica_study::cohort::StudySettings;
 use bica_study::study::{Runner, write};
@@ -88,9 +89,21 @@ fn a_small_study_measures_what_the_children_did() {
         bias.abs() < 0.2 && mean_abs < 0.3,
         "RT error {bias} (abs {mean_abs})"
     );
-    let (abilities, times) = a.disagreeing();
-    assert!(
-        abilities.is_empty() && times.is_empty(),
-        "cells beyond {WITHIN} SE: {abilities:?} {times:?}"
-    );
+    // pooled over the games (too few trials a cell to judge each): within sampling error
+    for asker in [None, Some(Asker::Teacher), Some(Asker::Robot)] {
+        let p = a.pooled(asker);
+        assert!(
+            p.ability_agrees(),
+            "{asker:?}: ability beyond {WITHIN} SE: {p:?}"
+        );
+        assert_eq!(
+            p.response_agrees(),
+            Some(true),
+            "{asker:?}: response time: {p:?}"
+        );
+    }
+    // the report's cells are all there
+    assert_eq!(a.cells.len(), 16);
+    let md = bica_study::agreement::markdown(&a);
+    assert!(md.contains("| **all** |"), "{md}");
 }
