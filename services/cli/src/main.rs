@@ -30,6 +30,7 @@ mod perception_pictures;
 mod perception_pointing_cmd;
 mod perception_watch;
 mod report_cmd;
+mod report_pictures;
 mod study_cmd;
 mod world_cmd;
 

@@ -82,10 +82,21 @@ pub(crate) fn write_report(
     } else {
         format!("bica session report: {} sessions", chosen.len())
     };
-    let text = bica_report::markdown::render(&title, &rows, &tables, &games);
+    let mut text = bica_report::markdown::render(&title, &rows, &tables, &games);
     bica_os::fs::create_private_dir_all(out)
         .with_context(|| format!("creating the output directory {}", out.display()))?;
     crate::world_cmd::check_own_directory(out)?;
+    let pictures = crate::report_pictures::draw(&rows, out).context("drawing the pictures")?;
+    if !pictures.is_empty() {
+        text.push_str("\n## The limbic system per event\n\n");
+        for p in &pictures {
+            let name = p
+                .file
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+            text.push_str(&format!("### {}\n\n![{}]({name})\n\n", p.title, p.title));
+        }
+    }
     let file = out.join("report.md");
     bica_os::fs::write_private_atomically(&file, text.as_bytes())
         .with_context(|| format!("writing {}", file.display()))?;

@@ -57,6 +57,24 @@ fn a_tiny_study_writes_its_history_report_and_agreement() {
     assert_eq!(askers, ["teacher", "robot"]);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("2 sessions"), "{report}");
+    // the limbic system's pictures, linked from the report, private, decodable PNGs
+    for f in [
+        "emotion-plane.png",
+        "reward-amygdala.png",
+        "performance-memory.png",
+        "basal-ganglia.png",
+    ] {
+        assert!(report.contains(&format!("]({f})")), "{f} not in the report");
+        let p = out.join(f);
+        assert_eq!(mode(&p) & 0o077, 0, "{f} readable by others");
+        let bytes = std::fs::read(&p).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{f}");
+        assert!(
+            bytes.len() > 10_000,
+            "{f}: {} bytes, a blank picture?",
+            bytes.len()
+        );
+    }
     let agreement = std::fs::read_to_string(out.join("agreement.md")).unwrap();
     assert!(agreement.contains("A simulation"), "{agreement}");
     assert!(
