@@ -239,9 +239,10 @@ impl Course {
         self.score.done
     }
 
-    /// Whether the plan is played to its end and the end recorded.
+    /// Whether the plan is played to its end and the end recorded (handed to the writer: an
+    /// end held back by a full queue is not yet).
     pub fn ended(&self) -> bool {
-        self.ended
+        self.ended && self.outbox.is_none()
     }
 
     /// The newest percept.
@@ -415,7 +416,7 @@ impl Course {
     pub fn phase(&self) -> Phase {
         if self.reaction.is_some() {
             Phase::Reacting
-        } else if self.runner.done() && self.ended {
+        } else if self.runner.done() && self.ended() {
             Phase::Done
         } else if self.runner.showing() {
             Phase::Demonstrating
@@ -501,5 +502,88 @@ impl Course {
             self.reaction.take().map(|re| Record::Trial(re.record)),
             end,
         ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::Plan;
+
+    const MS: u64 = 1_000_000;
+
+    /// Outputs whose writer takes `room` records, then has no room.
+    struct Full {
+        room: usize,
+        records: Vec<Record>,
+    }
+
+    impl Outputs for Full {
+        type Error = std::convert::Infallible;
+        fn say(&mut self, _: Say, _: u32, _: &'static str, _: u64) -> Result<(), Self::Error> {
+            Ok(())
+        }
+        fn demonstrate(&mut self, _: &Ask, _: u64) -> Result<(), Self::Error> {
+            Ok(())
+        }
+        fn request(&mut self, _: &Ask, _: u64) -> Result<(), Self::Error> {
+            Ok(())
+        }
+        fn record(&mut self, r: Record) -> Result<(), Record> {
+            if self.records.len() >= self.room {
+                return Err(r);
+            }
+            self.records.push(r);
+            Ok(())
+        }
+        fn refused(&mut self) {}
+    }
+
+    #[test]
+    fn a_session_has_not_ended_while_its_end_waits_for_room_in_the_writers_queue() {
+        let plan = Plan::embedded()
+            .over(
+                "test",
+                "gap_ms = 0\n[[games]]\ngame = \"stand-up-sit-down\"\ntrials = 1\ntimeout_ms = 1000\n",
+            )
+            .unwrap();
+        let mut c = Course::new(Runner::new(plan, 1, 0), 7, vec![3], [0; 3]);
+        // room for the request and the trial, not for the end
+        let mut out = Full {
+            room: 2,
+            records: Vec::new(),
+        };
+        // the request, no answer, the runner's own time-out, no limbic reaction: the trial
+        // scored and recorded, the session over, its end held back
+        let mut now = 0;
+        for _ in 0..2_000 {
+            let Ok(()) = c.tick(now, &mut out);
+            now += 10 * MS;
+        }
+        assert!(c.runner().done(), "the plan is played");
+        assert_eq!(out.records.len(), 2);
+        assert!(!c.ended(), "ended with its end unwritten");
+        assert_ne!(c.phase(), Phase::Done);
+        // room again: the end
+        out.room = 3;
+        let Ok(()) = c.tick(now, &mut out);
+        assert!(c.ended());
+        assert_eq!(c.phase(), Phase::Done);
+        assert!(
+            matches!(
+                out.records[..],
+                [
+                    Record::Asked { .. },
+                    Record::Trial(_),
+                    Record::End {
+                        session: 7,
+                        abandoned: false,
+                        ..
+                    }
+                ]
+            ),
+            "{:?}",
+            out.records
+        );
     }
 }
