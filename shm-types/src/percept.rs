@@ -90,12 +90,22 @@ pub struct PerceptFrame {
     pub answer_gesture: u32,
     /// The likelihood of `gesture` in this frame, 0..1.
     pub gesture_probability: f32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// The partner's posture in this frame, from their hips: one of [`posture`]'s values.
+    pub posture: u32,
     /// When the latest answer was complete: its Kinect frame's capture time (ns, the
     /// system's monotonic clock), 0 before the first.
     pub answered_ns: u64,
 }
-crate::impl_frame!(PerceptFrame, "bica.PerceptFrame", 4);
+crate::impl_frame!(PerceptFrame, "bica.PerceptFrame", 5);
+
+/// [`PerceptFrame::posture`]'s values.
+pub mod posture {
+    /// No one tracked, their hips or knees not seen, or between the two (rising, sitting).
+    pub const UNKNOWN: u32 = 0;
+    /// Thighs along the torso.
+    pub const STANDING: u32 = 1;
+    /// Thighs across it.
+    pub const SEATED: u32 = 2;
+}
 crate::assert_frame_size!(ObjectPercept, 80);
 crate::assert_frame_size!(PerceptFrame, 32 + 8 + 8 * 80 + 88);

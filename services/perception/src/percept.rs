@@ -7,7 +7,7 @@
 
 use bica_shm_types::PerceptFrame;
 use bica_shm_types::TaskRequest;
-use bica_shm_types::percept::{MAX_OBJECTS, NONE, ObjectPercept};
+use bica_shm_types::percept::{MAX_OBJECTS, NONE, ObjectPercept, posture};
 
 use crate::attention::Performance;
 use crate::gestures::answers::{Answer, Answers};
@@ -103,7 +103,7 @@ pub fn fill(p: &mut PerceptFrame, source_seq: u64, sight: &Sight, answering: &An
     p.spoken_label = NONE;
     p.pointing_error = [0.0; 2];
     p.performance = answering.performance();
-    p.reserved = 0;
+    p.posture = person.map_or(posture::UNKNOWN, |s| s.posture);
     match answering.latest() {
         Some((a, at_ns)) => {
             p.answer = a.number;
@@ -156,6 +156,7 @@ mod tests {
             face_probability: if face { 0.9 } else { 0.1 },
             features: [0.0; FEATURES],
             cover: [0.0; 2],
+            posture: posture::SEATED,
         }
     }
 
@@ -193,9 +194,11 @@ mod tests {
         }
     }
 
+    /// A request for `g` of no game (any gesture answers it).
     fn request(n: u32, g: Gesture, at_ms: u64) -> TaskRequest {
         TaskRequest {
             request: n,
+            game: NONE,
             gesture: g.id(),
             requested_ns: at_ms * MS,
             timeout_ms: 2000,
@@ -236,10 +239,14 @@ mod tests {
         // no answer yet
         assert_eq!((p.answer, p.answer_request, p.answered_ns), (0, 0, 0));
         assert_eq!((p.answer_asked, p.answer_gesture), (NONE, NONE));
-        assert_eq!((p.tf_event, p.performance, p.reserved), (0, 0.0, 0));
-        // no one tracked: no gesture, no face
+        assert_eq!(
+            (p.tf_event, p.performance, p.posture),
+            (0, 0.0, posture::SEATED)
+        );
+        // no one tracked: no gesture, no face, no posture
         fill(&mut p, 43, &sight(None), &Answering::new(3, 10));
         assert_eq!((p.gesture, p.face_present, p.object_count), (NONE, 0, 0));
+        assert_eq!(p.posture, posture::UNKNOWN);
         assert_eq!(p.attention_object, NONE);
     }
 

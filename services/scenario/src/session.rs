@@ -5,9 +5,11 @@
 //! A trial asks for the next of its game's [`Game::asked`] gestures, except in stand-up
 //! sit-down: there a seated child is asked to stand up and a standing one to sit down (asking a
 //! seated child to sit down asks for nothing anyone could see). The runner knows the child's
-//! posture from the answers it scored: seated at the session's start (the child is seated when
-//! the session begins, as in the thesis's sessions), standing after a stand-up it recognised,
-//! seated after a sit-down. Where the robot is the
+//! posture from what perception sees of their hips (the percept's `posture`) and, where that
+//! says neither (no one tracked, or between the two), from the answers it scored: seated at the
+//! session's start (the child is seated when the session begins, as in the thesis's sessions),
+//! standing after a stand-up it recognised, seated after a sit-down. A stand-up perception
+//! missed so leaves a standing child asked to sit, not to stand again. Where the robot is the
 //! game's demonstrator, it first shows the gesture ([`Step::Demonstrate`]); the request is made
 //! once the motor daemon says the demonstration is over (or after [`DEMONSTRATION_WAIT_MS`]),
 //! so the response time counts from the end of the showing. Stand-up sit-down is never
@@ -21,6 +23,7 @@
 //! request's own time-out, and says so.
 
 use bica_shm_types::PerceptFrame;
+use bica_shm_types::percept::posture;
 use bica_shm_types::task::{Asker, Game, Gesture};
 
 use crate::plan::{Plan, Role};
@@ -126,7 +129,7 @@ pub struct Runner {
     /// The number of the last answer refused: a percept repeats its latest answer until the
     /// next, and one refused answer is refused once, then waited past like no answer.
     refused: Option<u32>,
-    /// Whether the child sits, as the answers scored say.
+    /// Whether the child sits, as perception last saw it or, unseen, the answers scored say.
     seated: bool,
 }
 
@@ -204,6 +207,11 @@ impl Runner {
 
     /// One tick at `now_ns` with what it sees.
     pub fn tick(&mut self, now_ns: u64, seen: Seen) -> Step {
+        match seen.percept.map(|p| p.posture) {
+            Some(posture::STANDING) => self.seated = false,
+            Some(posture::SEATED) => self.seated = true,
+            _ => {}
+        }
         match self.phase {
             Phase::Done => Step::Done,
             Phase::Before(due) if now_ns < due => Step::Wait,
@@ -592,6 +600,42 @@ mod tests {
         assert_eq!(d.gesture, Gesture::SitDown);
         r.tick(7 * MS, heard(&answer(&d, Some(Gesture::SitDown))));
         assert_eq!(ask(&mut r, 8 * MS).gesture, Gesture::StandUp);
+    }
+
+    #[test]
+    fn the_posture_perception_sees_outweighs_the_answers_scored() {
+        let plan = Plan::embedded()
+            .over(
+                "test",
+                "gap_ms = 0\n[[games]]\ngame = \"stand-up-sit-down\"\ntrials = 4\n",
+            )
+            .unwrap();
+        let mut r = Runner::new(plan, 1, 0);
+        // a stand-up perception did not recognise (a time-out), but it sees the child standing
+        let a = ask(&mut r, 0);
+        assert_eq!(a.gesture, Gesture::StandUp);
+        let mut p = answer(&a, None);
+        p.posture = posture::STANDING;
+        r.tick(MS, heard(&p));
+        match r.tick(2 * MS, heard(&p)) {
+            Step::Ask(b) => assert_eq!(b.gesture, Gesture::SitDown),
+            other => panic!("{other:?}"),
+        }
+        // a sit-down scored, but the child is seen standing still: sit down again
+        let b = r.current().unwrap();
+        let mut p = answer(&b, Some(Gesture::SitDown));
+        p.posture = posture::STANDING;
+        r.tick(3 * MS, heard(&p));
+        match r.tick(4 * MS, heard(&p)) {
+            Step::Ask(c) => assert_eq!(c.gesture, Gesture::SitDown),
+            other => panic!("{other:?}"),
+        }
+        // neither seen (between, or no one tracked): the answer scored decides
+        let c = r.current().unwrap();
+        let p = answer(&c, Some(Gesture::SitDown));
+        assert_eq!(p.posture, posture::UNKNOWN);
+        r.tick(5 * MS, heard(&p));
+        assert_eq!(ask(&mut r, 6 * MS).gesture, Gesture::StandUp);
     }
 
     #[test]

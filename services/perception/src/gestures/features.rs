@@ -11,6 +11,7 @@
 //! does not report at all leave the frame without features.
 
 use bica_shm_types::kinect::{JointId, Skeleton, tracking};
+use bica_shm_types::percept::posture;
 use glam::Vec3;
 
 use crate::thalamus::depth::DepthImage;
@@ -123,6 +124,8 @@ pub struct FrameFeatures {
     pub head: Vec3,
     /// The head in the body frame, over the scale.
     pub head_local: [f32; 3],
+    /// The posture from the hips and knees the tracker reports ([`posture`]'s values).
+    pub posture: u32,
 }
 
 /// Where a head out of the image stands in: this far above the shoulder centre, over the
@@ -155,12 +158,15 @@ pub fn frame_features(s: &Skeleton, up: Vec3) -> Option<FrameFeatures> {
     let (hr, stand_in_r) = hand([HandRight, WristRight, ElbowRight, ShoulderRight])?;
     let (l, r) = (f.local(hl), f.local(hr));
     let down = at(s, HipCenter).or(at(s, Spine)).map(|p| p - f.origin);
-    let hip_deg = |h: JointId, k: JointId| -> f32 {
+    let seen_hip_deg = |h: JointId, k: JointId| -> Option<f32> {
         let thigh = at(s, k).zip(at(s, h)).map(|(k, h)| k - h);
-        down.zip(thigh)
-            .and_then(|(d, t)| angle_deg(d, t))
-            .unwrap_or(90.0)
+        down.zip(thigh).and_then(|(d, t)| angle_deg(d, t))
     };
+    let hip_deg = |h: JointId, k: JointId| seen_hip_deg(h, k).unwrap_or(90.0);
+    let posture = posture_of(
+        seen_hip_deg(HipLeft, KneeLeft),
+        seen_hip_deg(HipRight, KneeRight),
+    );
     let hands_apart = hl.distance(hr) / f.scale;
     let mut v = [0.0; FEATURES];
     v[..3].copy_from_slice(&l);
@@ -187,7 +193,29 @@ pub fn frame_features(s: &Skeleton, up: Vec3) -> Option<FrameFeatures> {
         hands_apart,
         head,
         head_local: f.local(head),
+        posture,
     })
+}
+
+/// A hip angle (torso against thigh) below this reads as standing (degrees) ...
+pub const STANDING_BELOW_DEG: f32 = 35.0;
+/// ... above this as seated; between, as neither (rising or sitting down, or leaning).
+pub const SEATED_ABOVE_DEG: f32 = 60.0;
+
+/// The posture ([`posture`]'s values) from the hip angles seen: their mean, of the sides seen.
+fn posture_of(left_deg: Option<f32>, right_deg: Option<f32>) -> u32 {
+    let mean = match (left_deg, right_deg) {
+        (Some(l), Some(r)) => (l + r) / 2.0,
+        (Some(a), None) | (None, Some(a)) => a,
+        (None, None) => return posture::UNKNOWN,
+    };
+    if mean < STANDING_BELOW_DEG {
+        posture::STANDING
+    } else if mean > SEATED_ABOVE_DEG {
+        posture::SEATED
+    } else {
+        posture::UNKNOWN
+    }
 }
 
 /// How far in front of the head's joint (its centre) a face's surface lies, at most (m): a
@@ -419,6 +447,10 @@ mod tests {
         assert!((v[8] - 1.2).abs() < 1e-5);
         // seated: thighs straight forward from a vertical torso, 90 degrees, over 90
         assert!((v[9] - 1.0).abs() < 1e-5 && (v[10] - 1.0).abs() < 1e-5);
+        assert_eq!(
+            frame_features(&person(), Vec3::Y).unwrap().posture,
+            posture::SEATED
+        );
         assert_eq!((v[11], v[12], v[13]), (0.0, 0.0, 1.0));
         // every hand its own
         assert_eq!((v[16], v[17]), (0.0, 0.0));
@@ -484,6 +516,43 @@ mod tests {
             "{}",
             f.values[6]
         );
+    }
+
+    #[test]
+    fn the_hips_say_standing_or_seated_and_between_or_unseen_say_neither() {
+        use JointId::*;
+        let mut s = person();
+        let knee = |s: &mut Skeleton, id: JointId, x: f32, y: f32, z: f32| {
+            s.joints[id as usize] = Joint {
+                position: [x, y, z],
+                state: tracking::TRACKED,
+            };
+        };
+        // thighs straight down (0 degrees): standing
+        knee(&mut s, KneeLeft, -0.08, -0.5, 1.5);
+        knee(&mut s, KneeRight, 0.08, -0.5, 1.5);
+        assert_eq!(
+            frame_features(&s, Vec3::Y).unwrap().posture,
+            posture::STANDING
+        );
+        // 45 degrees forward: between, neither
+        knee(&mut s, KneeLeft, -0.08, -0.4, 1.2);
+        knee(&mut s, KneeRight, 0.08, -0.4, 1.2);
+        assert_eq!(
+            frame_features(&s, Vec3::Y).unwrap().posture,
+            posture::UNKNOWN
+        );
+        // one knee unseen: the other side says it (straight down again)
+        knee(&mut s, KneeLeft, -0.08, -0.5, 1.5);
+        s.joints[KneeRight as usize].state = tracking::NOT_TRACKED;
+        assert_eq!(
+            frame_features(&s, Vec3::Y).unwrap().posture,
+            posture::STANDING
+        );
+        // no knee at all: unknown, though the features read such hips as seated
+        s.joints[KneeLeft as usize].state = tracking::NOT_TRACKED;
+        let f = frame_features(&s, Vec3::Y).unwrap();
+        assert_eq!((f.posture, f.values[9]), (posture::UNKNOWN, 1.0));
     }
 
     #[test]

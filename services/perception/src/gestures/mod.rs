@@ -47,6 +47,8 @@ pub struct PersonSeen {
     pub features: [f32; FEATURES],
     /// What covers the head ([`features::head_cover`]).
     pub cover: [f32; 2],
+    /// Standing or seated, from the hips ([`bica_shm_types::percept::posture`]'s values).
+    pub posture: u32,
 }
 
 /// Frames whose gesture probabilities are averaged: a sixth of a second, so one frame's odd
@@ -118,6 +120,7 @@ impl PersonSense {
             face_probability: face[1],
             features: f.values,
             cover,
+            posture: f.posture,
         })
     }
 }
