@@ -2,6 +2,12 @@
 //! calculate response time, Perf = true, else false"): the first gesture the person holds after
 //! the request, or the request's time-out.
 //!
+//! - **The game's gestures**: a request names its game, and its answer is one of the game's
+//!   gestures ([`Game::gestures`], the asked one among them) or nothing: each frame's gesture
+//!   is the likeliest of those, idle and distracted, its probability taken among them. A child
+//!   sitting back down on the chair during just imitate is not answering, and hands on the
+//!   chest the network finds nearer to hands over the face are the chest in getting to learn
+//!   our body, where no face is hidden. A request without a known game takes any gesture.
 //! - **Onset**: a gesture other than idle or distracted recognised with a probability of at
 //!   least [`MIN_PROBABILITY`] in `hold_frames` frames in a row; its onset is where the body
 //!   began to move into it ([`super::onset`]: back from the run's first frame to the last
@@ -21,7 +27,7 @@
 //! Each request gets one answer; answers are numbered from 1.
 
 use bica_shm_types::TaskRequest;
-use bica_shm_types::task::Gesture;
+use bica_shm_types::task::{Game, Gesture};
 
 use super::PersonSeen;
 use super::model::PeopleModels;
@@ -116,11 +122,13 @@ impl Answers {
         seen: Option<&PersonSeen>,
     ) -> Option<Answer> {
         self.movement.push(now_ns, seen.map(|s| &s.features));
-        let made = seen.filter(|s| {
-            s.probability >= MIN_PROBABILITY
-                && !matches!(s.gesture, Gesture::Idle | Gesture::Distracted)
+        let asked_now = Gesture::from_id(request.gesture);
+        let game = Game::from_id(request.game).filter(|_| request.request != 0);
+        let made = seen.map(|s| within(s, game, asked_now)).filter(|c| {
+            c.probability >= MIN_PROBABILITY
+                && !matches!(c.gesture, Gesture::Idle | Gesture::Distracted)
         });
-        let before = std::mem::replace(&mut self.last, made.map(|s| s.gesture));
+        let before = std::mem::replace(&mut self.last, made.map(|c| c.gesture));
         if request.request == 0 {
             return None;
         }
@@ -143,10 +151,10 @@ impl Answers {
         if self.carried.is_some() && self.last != self.carried {
             self.carried = None;
         }
-        let made = made.filter(|s| Some(s.gesture) != self.carried);
+        let made = made.filter(|c| Some(c.gesture) != self.carried);
         match made {
             Some(s) => {
-                let p = PeopleModels::class_of(asked.gesture).map_or(0.0, |c| s.posterior[c]);
+                let p = s.asked_probability;
                 let run = match self.run {
                     Some(r) if r.gesture == s.gesture => Run {
                         frames: r.frames + 1,
@@ -192,6 +200,58 @@ impl Answers {
     }
 }
 
+/// A frame's gesture as a request of `game` asking `asked` reads it.
+#[derive(Debug, Clone, Copy)]
+struct Choice {
+    gesture: Gesture,
+    probability: f32,
+    asked_probability: f32,
+}
+
+/// The likeliest of `game`'s gestures, `asked`, idle and distracted in `seen`, with its and the
+/// asked gesture's probabilities taken among them; without a game, the network's own choice.
+fn within(seen: &PersonSeen, game: Option<Game>, asked: Option<Gesture>) -> Choice {
+    let of = |g: Gesture| PeopleModels::class_of(g).map_or(0.0, |c| seen.posterior[c]);
+    let asked_raw = asked.map_or(0.0, of);
+    let Some(game) = game else {
+        return Choice {
+            gesture: seen.gesture,
+            probability: seen.probability,
+            asked_probability: asked_raw,
+        };
+    };
+    // the game's gestures, idle, distracted and the asked one, each once (most 5 + 3)
+    let mut set = [Gesture::Idle; 8];
+    let mut n = 0;
+    let rest = [Gesture::Idle, Gesture::Distracted];
+    for &g in game.gestures().iter().chain(&rest).chain(asked.as_ref()) {
+        if n < set.len() && !set[..n].contains(&g) {
+            set[n] = g;
+            n += 1;
+        }
+    }
+    let (mut best, mut mass) = ((Gesture::Idle, 0.0f32), 0.0);
+    for &g in &set[..n] {
+        let p = of(g);
+        mass += p;
+        if p > best.1 {
+            best = (g, p);
+        }
+    }
+    if mass <= 0.0 {
+        return Choice {
+            gesture: Gesture::Idle,
+            probability: 0.0,
+            asked_probability: 0.0,
+        };
+    }
+    Choice {
+        gesture: best.0,
+        probability: best.1 / mass,
+        asked_probability: asked_raw / mass,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -212,17 +272,83 @@ mod tests {
             face_probability: 1.0,
             features: [0.0; FEATURES],
             cover: [0.0; 2],
+            posture: bica_shm_types::percept::posture::UNKNOWN,
         }
     }
 
+    /// A game id no game has.
+    const NONE_GAME: u32 = u32::MAX;
+
+    /// A request for `g` of no game (any gesture answers it).
     fn request(n: u32, g: Gesture, at_ms: u64) -> TaskRequest {
         TaskRequest {
             request: n,
+            game: NONE_GAME,
             gesture: g.id(),
             requested_ns: at_ms * MS,
             timeout_ms: 5000,
             ..TaskRequest::none()
         }
+    }
+
+    /// A frame whose network gives these gestures these probabilities.
+    fn mixed(ps: &[(Gesture, f32)]) -> PersonSeen {
+        let mut s = seen(ps[0].0, ps[0].1);
+        s.posterior = [0.0; MAX_CLASSES];
+        for &(g, p) in ps {
+            s.posterior[PeopleModels::class_of(g).unwrap()] = p;
+        }
+        s
+    }
+
+    #[test]
+    fn an_answer_is_one_of_the_requests_games_gestures() {
+        let in_game = |n: u32, game: Game, g: Gesture| TaskRequest {
+            game: game.id(),
+            ..request(n, g, 0)
+        };
+        // hands on the chest the network finds nearer hands over the face: in learn our body,
+        // the chest, its probability among the game's gestures (0.3 of 0.4)
+        let chest = mixed(&[
+            (Gesture::HideFace, 0.6),
+            (Gesture::ShowChest, 0.3),
+            (Gesture::Idle, 0.1),
+        ]);
+        let mut a = Answers::new(3);
+        let r = in_game(1, Game::LearnOurBody, Gesture::ShowChest);
+        let got = (0..3)
+            .find_map(|k| a.observe(k * 33 * MS, &r, Some(&chest)))
+            .unwrap();
+        assert_eq!(got.gesture, Some(Gesture::ShowChest));
+        assert!(got.correct && (got.error - 25.0).abs() < 1e-3, "{got:?}");
+        // a request of no known game takes the network's choice
+        let mut a = Answers::new(3);
+        let r = TaskRequest {
+            game: NONE_GAME,
+            ..request(1, Gesture::ShowChest, 0)
+        };
+        let got = (0..3)
+            .find_map(|k| a.observe(k * 33 * MS, &r, Some(&chest)))
+            .unwrap();
+        assert_eq!((got.gesture, got.correct), (Some(Gesture::HideFace), false));
+        // sitting back down during just imitate answers nothing; the arms up after it does
+        let mut a = Answers::new(3);
+        let r = in_game(1, Game::JustImitate, Gesture::ArmsUp);
+        let sitting = mixed(&[(Gesture::SitDown, 0.95), (Gesture::Idle, 0.05)]);
+        for k in 0..10 {
+            assert_eq!(a.observe(k * 33 * MS, &r, Some(&sitting)), None);
+        }
+        let got = (10..13)
+            .find_map(|k| a.observe(k * 33 * MS, &r, Some(&seen(Gesture::ArmsUp, 0.9))))
+            .unwrap();
+        assert_eq!((got.gesture, got.correct), (Some(Gesture::ArmsUp), true));
+        // a gesture asked outside its game's vocabulary can still be made
+        let mut a = Answers::new(3);
+        let r = in_game(1, Game::PeekABoo, Gesture::Salute);
+        let got = (0..3)
+            .find_map(|k| a.observe(k * 33 * MS, &r, Some(&seen(Gesture::Salute, 0.9))))
+            .unwrap();
+        assert!(got.correct, "{got:?}");
     }
 
     #[test]
