@@ -114,6 +114,8 @@ fn bica_report_writes_the_tables_of_a_fixed_history_privately() {
         md.contains("| robot | peek-a-boo | 0.333 | 0.200 |"),
         "{md}"
     );
+    // the thesis's per-group rate: normal 2 achieved by one child over 3 s, ADHD 1 over 5 s
+    assert!(md.contains("| robot | 0.67 | 0.20 |"), "{md}");
     assert!(md.contains("6 trials of 2 session(s)"), "{md}");
     // one game: no ANOVA across games, and no teacher condition to pair with; said so
     assert!(md.contains("ANOVA") && md.contains("not computed"), "{md}");

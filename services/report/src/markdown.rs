@@ -30,6 +30,11 @@ fn cell_text(c: Option<&Cell>) -> String {
     }
 }
 
+/// A group as the report names it.
+fn group_name(g: &str) -> &str {
+    if g == "adhd" { "ADHD" } else { g }
+}
+
 fn test_text<T>(r: &Result<T, StatsError>, ok: impl Fn(&T) -> String) -> String {
     match r {
         Ok(v) => ok(v),
@@ -105,8 +110,29 @@ pub fn render(title: &str, rows: &[TrialRow], t: &Tables, games: &[&str]) -> Str
     }
     let _ = writeln!(
         out,
-        "\n## Rehabilitation rate (as the thesis's Table 4.5)\n\nAchieved trials per second of \
-         response: sum achieved / sum response time.\n"
+        "\n## Rehabilitation rate (as the thesis's Table 4.5)\n\nAs the thesis computed it, \
+         per group: over the games, each game's achieved trials per child summed, over the \
+         games' mean response times summed (with ten trials a game, \"8/10 - 1.4 s\" adds 8 \
+         and 1.4 s).\n"
+    );
+    let _ = writeln!(out, "| asked by | normal | ADHD |\n|---|---|---|");
+    for c in &conditions {
+        let rates: Vec<String> = GROUPS
+            .iter()
+            .map(|grp| {
+                t.group_rates
+                    .get(&(c.to_string(), grp.to_string()))
+                    .copied()
+                    .flatten()
+                    .map_or_else(|| "-".into(), |r| format!("{r:.2}"))
+            })
+            .collect();
+        let _ = writeln!(out, "| {c} | {} | {} |", rates[0], rates[1]);
+    }
+    let _ = writeln!(
+        out,
+        "\nPer game: achieved trials per second of response, sum achieved / sum response \
+         time.\n"
     );
     let _ = writeln!(
         out,
@@ -136,13 +162,23 @@ pub fn render(title: &str, rows: &[TrialRow], t: &Tables, games: &[&str]) -> Str
     };
     let _ = writeln!(
         out,
-        "\n## Teacher against robot (paired t-tests)\n\nTeacher minus robot, per participant:\n\n\
-         - ability score, over the {} who played under both conditions: {}\n- mean response \
-         time, over the {} who achieved a trial under both: {}\n",
-        t.paired_participants.len(),
-        pair(&t.paired_ability),
-        t.paired_response_participants.len(),
-        pair(&t.paired_response)
+        "\n## Teacher against robot (paired t-tests)\n\nTeacher minus robot, per participant, \
+         over everyone and within each group (as the thesis tested its groups):\n"
     );
+    let mut all = vec![("everyone".to_string(), &t.paired)];
+    for (g, p) in &t.paired_by_group {
+        all.push((format!("the {} group", group_name(g)), p));
+    }
+    for (who, p) in all {
+        let _ = writeln!(
+            out,
+            "- {who}: ability score, over the {} who played under both conditions: {}; mean \
+             response time, over the {} who achieved a trial under both: {}",
+            p.participants.len(),
+            pair(&p.ability),
+            p.response_participants.len(),
+            pair(&p.response)
+        );
+    }
     out
 }

@@ -1,14 +1,16 @@
 //! The thesis's tables from trials (4.4): per condition (who asked), game and group, the
 //! ability score (achieved / total, Tables 4.2 and 4.3) and the mean response time; the
-//! rehabilitation rate (sum achieved / sum response time, Table 4.5); a one-way ANOVA of the
+//! rehabilitation rate (sum achieved / sum response time, Table 4.5), per cell and per group as
+//! the thesis computed its Table 4.5 (each game's achieved trials per child, summed over the
+//! games, over the games' mean response times summed); a one-way ANOVA of the
 //! participants' ability scores across the four games; and paired t-tests between the two
-//! conditions, per participant who played both.
+//! conditions, per participant who played both, over everyone and within each group.
 //!
 //! A trial is achieved when the asked gesture was made (outcome correct). Response times are
 //! those of the achieved trials: the time to do what was asked. A time-out has none, and a
 //! wrong gesture's time is not the time to do what was asked.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use bica_history::{Outcome, TrialRow};
 
@@ -60,29 +62,76 @@ pub struct Tables {
     pub cells: BTreeMap<CellKey, Cell>,
     /// Per participant, condition and game.
     pub participants: BTreeMap<(String, String, String), Cell>,
+    /// Per condition and group, the thesis's Table 4.5: over the games, the sum of each game's
+    /// achieved trials per participant over the sum of the games' mean response times (with
+    /// ten trials a game, "8/10 - 1.4 s" counts 8 and 1.4 s). `None` when nothing was achieved.
+    pub group_rates: BTreeMap<(String, String), Option<f64>>,
     /// Per condition: the ANOVA of the participants' ability scores across the games.
     pub anova: BTreeMap<String, Result<Anova, StatsError>>,
-    /// Teacher against robot, over the participants who played under both: their ability
-    /// score ...
-    pub paired_ability: Result<PairedT, StatsError>,
+    /// Teacher against robot, over all participants ...
+    pub paired: Paired,
+    /// ... and within each group (as the thesis tested its groups apart).
+    pub paired_by_group: BTreeMap<String, Paired>,
+}
+
+/// Paired t-tests of the teacher's condition against the robot's, per participant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Paired {
+    /// Over the participants who played under both: their ability score ...
+    pub ability: Result<PairedT, StatsError>,
     /// ... and, over those who achieved a trial under both, their mean response time.
-    pub paired_response: Result<PairedT, StatsError>,
+    pub response: Result<PairedT, StatsError>,
     /// The participants of the ability test, in order ...
-    pub paired_participants: Vec<String>,
+    pub participants: Vec<String>,
     /// ... and of the response-time test.
-    pub paired_response_participants: Vec<String>,
+    pub response_participants: Vec<String>,
+}
+
+/// The paired tests over the participants of `per` (participant, condition) that `keep`.
+fn paired(per: &BTreeMap<(String, String), Cell>, keep: impl Fn(&str) -> bool) -> Paired {
+    let (mut names, mut ability) = (Vec::new(), [vec![], vec![]]);
+    let (mut response_names, mut response) = (Vec::new(), [vec![], vec![]]);
+    let mut seen: Vec<&String> = per.keys().map(|(p, _)| p).filter(|p| keep(p)).collect();
+    seen.dedup();
+    for p in seen {
+        let (Some(t), Some(r)) = (
+            per.get(&(p.clone(), "teacher".into())),
+            per.get(&(p.clone(), "robot".into())),
+        ) else {
+            continue;
+        };
+        // everyone who played under both is in the ability test (a child who achieved
+        // nothing under one condition most of all); only those with a response time under
+        // both can be in the response-time test
+        if let (Some(at), Some(ar)) = (t.ability(), r.ability()) {
+            names.push(p.clone());
+            ability[0].push(at);
+            ability[1].push(ar);
+        }
+        if let (Some(rt), Some(rr)) = (t.mean_response_s(), r.mean_response_s()) {
+            response_names.push(p.clone());
+            response[0].push(rt);
+            response[1].push(rr);
+        }
+    }
+    Paired {
+        ability: paired_t(&ability[0], &ability[1]),
+        response: paired_t(&response[0], &response[1]),
+        participants: names,
+        response_participants: response_names,
+    }
 }
 
 /// The tables of `rows`, with the games in the order `games` names them (others after).
 pub fn tables(rows: &[TrialRow], games: &[&str]) -> Tables {
     let mut cells: BTreeMap<CellKey, Cell> = BTreeMap::new();
     let mut participants: BTreeMap<(String, String, String), Cell> = BTreeMap::new();
+    let mut who: BTreeMap<CellKey, BTreeSet<&str>> = BTreeMap::new();
     for r in rows {
         let (o, rt) = (r.trial.outcome, r.trial.response_s);
-        cells
-            .entry((r.asker.clone(), r.game.clone(), r.group.clone()))
-            .or_default()
-            .add(o, rt);
+        let key = (r.asker.clone(), r.game.clone(), r.group.clone());
+        who.entry(key.clone()).or_default().insert(&r.participant);
+        cells.entry(key).or_default().add(o, rt);
         participants
             .entry((r.participant.clone(), r.asker.clone(), r.game.clone()))
             .or_default()
@@ -99,6 +148,19 @@ pub fn tables(rows: &[TrialRow], games: &[&str]) -> Tables {
         c.dedup();
         c
     };
+    let mut sums: BTreeMap<(String, String), (f64, f64)> = BTreeMap::new();
+    for (key, cell) in &cells {
+        let (asker, _, group) = key;
+        let e = sums.entry((asker.clone(), group.clone())).or_default();
+        if let Some(rt) = cell.mean_response_s() {
+            e.0 += f64::from(cell.achieved) / who[key].len() as f64;
+            e.1 += rt;
+        }
+    }
+    let group_rates = sums
+        .into_iter()
+        .map(|(k, (achieved, rt))| (k, (rt > 0.0).then(|| achieved / rt)))
+        .collect();
     let mut anova = BTreeMap::new();
     for c in &conditions {
         let groups: Vec<Vec<f64>> = order
@@ -123,39 +185,22 @@ pub fn tables(rows: &[TrialRow], games: &[&str]) -> Tables {
         e.total += cell.total;
         e.response_sum_s += cell.response_sum_s;
     }
-    let (mut names, mut ability) = (Vec::new(), [vec![], vec![]]);
-    let (mut response_names, mut response) = (Vec::new(), [vec![], vec![]]);
-    let mut seen: Vec<&String> = per.keys().map(|(p, _)| p).collect();
-    seen.dedup();
-    for p in seen {
-        let (Some(t), Some(r)) = (
-            per.get(&(p.clone(), "teacher".into())),
-            per.get(&(p.clone(), "robot".into())),
-        ) else {
-            continue;
-        };
-        // everyone who played under both is in the ability test (a child who achieved
-        // nothing under one condition most of all); only those with a response time under
-        // both can be in the response-time test
-        if let (Some(at), Some(ar)) = (t.ability(), r.ability()) {
-            names.push(p.clone());
-            ability[0].push(at);
-            ability[1].push(ar);
-        }
-        if let (Some(rt), Some(rr)) = (t.mean_response_s(), r.mean_response_s()) {
-            response_names.push(p.clone());
-            response[0].push(rt);
-            response[1].push(rr);
-        }
+    let mut group_of: BTreeMap<&str, &str> = BTreeMap::new();
+    for r in rows {
+        group_of.insert(&r.participant, &r.group);
     }
+    let groups: BTreeSet<&str> = group_of.values().copied().collect();
+    let paired_by_group = groups
+        .into_iter()
+        .map(|g| (g.to_string(), paired(&per, |p| group_of.get(p) == Some(&g))))
+        .collect();
     Tables {
         cells,
         participants,
+        group_rates,
         anova,
-        paired_ability: paired_t(&ability[0], &ability[1]),
-        paired_response: paired_t(&response[0], &response[1]),
-        paired_participants: names,
-        paired_response_participants: response_names,
+        paired: paired(&per, |_| true),
+        paired_by_group,
     }
 }
 
@@ -227,6 +272,31 @@ mod tests {
         assert_eq!((c.ability(), c.mean_response_s()), (Some(0.0), None));
         assert_eq!(c.rehabilitation_rate(), None);
 
+        // the thesis's Table 4.5 per group: robot, normal: peek-a-boo 3 achieved by 2
+        // children, 3 s; just-imitate 1 by 2, 1 s: (1.5 + 0.5) / (3 + 1) = 0.5. Robot, ADHD:
+        // peek-a-boo nothing (no time), just-imitate 2 by 1 child, 4 s: 2 / 4. Teacher,
+        // normal: 4 by 2, 1.5 s: 2 / 1.5. Teacher, ADHD: 1 by 1, 4 s.
+        let rate = |a: &str, g: &str| t.group_rates[&(a.to_string(), g.to_string())];
+        assert_eq!(rate("robot", "normal"), Some(0.5));
+        assert_eq!(rate("robot", "adhd"), Some(0.5));
+        assert_eq!(rate("teacher", "normal"), Some(2.0 / 1.5));
+        assert_eq!(rate("teacher", "adhd"), Some(0.25));
+        // the thesis's own figures, its Table 4.2 normal column: (8 + 7 + 6 + 5) / (1.4 + 2.0
+        // + 2.8 + 4.1) = 2.52
+        let thesis: Vec<TrialRow> = [
+            ("peek-a-boo", 8, 1.4),
+            ("stand-up-sit-down", 7, 2.0),
+            ("just-imitate", 6, 2.8),
+            ("learn-our-body", 5, 4.1),
+        ]
+        .iter()
+        .flat_map(|&(game, achieved, rt)| {
+            (0..10).map(move |i| row("n1", "teacher", game, (i < achieved).then_some(rt)))
+        })
+        .collect();
+        let t45 = tables(&thesis, &[]).group_rates[&("teacher".into(), "normal".into())];
+        assert!((t45.unwrap() - 2.524).abs() < 0.001, "{t45:?}");
+
         // the robot's ANOVA over the participants' ability: peek-a-boo [1, 0.5, 0] (a1, n1,
         // n2 in name order: a1 0, n1 1, n2 0.5), just-imitate [1, 0.5, 0] (a1 1, n1 0.5,
         // n2 0): equal means (0.5): between 0, F 0, p 1
@@ -239,8 +309,8 @@ mod tests {
         // paired, teacher against robot, per participant over their games:
         //   ability: a1 0.5 vs 2/4 = 0.5; n1 1 vs 3/4; n2 1 vs 1/4: differences 0, 0.25, 0.75
         //   mean 1/3, sd sqrt(((1/3)^2 + (1/12)^2 + (5/12)^2) / 2) = sqrt(0.145833..)
-        assert_eq!(t.paired_participants, ["a1", "n1", "n2"]);
-        let p = t.paired_ability.as_ref().unwrap();
+        assert_eq!(t.paired.participants, ["a1", "n1", "n2"]);
+        let p = t.paired.ability.as_ref().unwrap();
         let sd = ((1.0f64 / 9.0 + 1.0 / 144.0 + 25.0 / 144.0) / 2.0).sqrt();
         let want_t = (1.0 / 3.0) / (sd / 3f64.sqrt());
         assert!((p.t - want_t).abs() < 1e-9, "{p:?} vs {want_t}");
@@ -249,9 +319,22 @@ mod tests {
         assert!((p.p - (1.0 - want_t / (2.0 + want_t * want_t).sqrt())).abs() < 1e-9);
         //   response: a1 4 vs (5 + 3) / 2 = 4; n1 1 vs (2 + 4 + 1) / 3 = 7/3; n2 2 vs 3:
         //   differences 0, -4/3, -1
-        let r = t.paired_response.as_ref().unwrap();
+        let r = t.paired.response.as_ref().unwrap();
         assert!((r.mean_difference - (-7.0 / 9.0)).abs() < 1e-12, "{r:?}");
-        assert_eq!(t.paired_response_participants, ["a1", "n1", "n2"]);
+        assert_eq!(t.paired.response_participants, ["a1", "n1", "n2"]);
+
+        // within the normal group: ability differences 0.25, 0.75: mean 0.5, sd sqrt(0.125),
+        // t = 0.5 / (sd / sqrt 2) = 2 on 1 df, p = 1 - 2 atan(2) / pi; response differences
+        // -4/3, -1: mean -7/6, sd sqrt(1/18), t = -7; the ADHD group's one child: refused
+        let n = &t.paired_by_group["normal"];
+        let a = n.ability.as_ref().unwrap();
+        assert!((a.t - 2.0).abs() < 1e-9, "{a:?}");
+        let want_p = 1.0 - 2.0 * 2f64.atan() / std::f64::consts::PI;
+        assert!((a.p - want_p).abs() < 1e-9, "{a:?} vs {want_p}");
+        let r = n.response.as_ref().unwrap();
+        assert!((r.t + 7.0).abs() < 1e-9, "{r:?}");
+        assert_eq!(n.participants, ["n1", "n2"]);
+        assert!(t.paired_by_group["adhd"].ability.is_err());
     }
 
     #[test]
@@ -265,10 +348,10 @@ mod tests {
             row("n3", "robot", "peek-a-boo", Some(3.0)),
         ];
         let t = tables(&rows, &["peek-a-boo"]);
-        assert_eq!(t.paired_participants, ["n1", "n2", "n3"]);
+        assert_eq!(t.paired.participants, ["n1", "n2", "n3"]);
         // differences 1, 0, -1: mean 0
-        assert_eq!(t.paired_ability.as_ref().unwrap().mean_difference, 0.0);
-        assert_eq!(t.paired_response_participants, ["n2"]);
-        assert!(t.paired_response.is_err(), "one pair");
+        assert_eq!(t.paired.ability.as_ref().unwrap().mean_difference, 0.0);
+        assert_eq!(t.paired.response_participants, ["n2"]);
+        assert!(t.paired.response.is_err(), "one pair");
     }
 }
