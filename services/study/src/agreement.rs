@@ -11,13 +11,14 @@
 //! own errors are then smaller than what a second set of children would change.
 //!
 //! Beside the cells, trial by trial: how many trials perception scored as they were (correct,
-//! incorrect, timed out), and the error of the measured response time where both say correct.
+//! incorrect, timed out), each one it scored otherwise (what was measured, what was done), and
+//! the error of the measured response time where both say correct.
 
 use std::fmt::Write as _;
 
 use bica_scenario::record::TrialRecord;
 use bica_scenario::trial::Scored;
-use bica_shm_types::task::{Asker, Game};
+use bica_shm_types::task::{Asker, Game, Gesture};
 
 use crate::simulate::Played;
 use crate::truth::TrueAnswer;
@@ -114,6 +115,27 @@ pub struct Agreement {
     pub trials: u32,
     /// Measured less true response time (s), over the trials both say achieved.
     pub rt_errors: Vec<f64>,
+    /// The trials scored otherwise than they were, in the order played.
+    pub mismatches: Vec<Mismatch>,
+}
+
+/// A trial scored otherwise than it was.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mismatch {
+    /// Who played it ...
+    pub participant: String,
+    /// ... under whom ...
+    pub asker: Asker,
+    /// ... in which game ...
+    pub game: Game,
+    /// ... and which of its trials (from 1).
+    pub trial: u32,
+    /// What was asked.
+    pub asked: Gesture,
+    /// What was measured: the gesture recognised and its response time, `None` a time-out.
+    pub measured: Option<(Gesture, f64)>,
+    /// What the child began: the gesture and when, `None` nothing before the time-out.
+    pub done: Option<(Gesture, f64)>,
 }
 
 impl Agreement {
@@ -200,7 +222,24 @@ pub fn agreement(played: &[Played]) -> Agreement {
                 continue;
             };
             a.trials += 1;
-            a.outcomes_right += u32::from(same_outcome(t, truth));
+            if same_outcome(t, truth) {
+                a.outcomes_right += 1;
+            } else {
+                a.mismatches.push(Mismatch {
+                    participant: plan.participant.clone(),
+                    asker: plan.asker,
+                    game: g.game,
+                    trial: t.ordinal + 1,
+                    asked: t.asked,
+                    measured: match t.scored {
+                        Scored::Correct(x) | Scored::Incorrect(x) => {
+                            Some((x.gesture, f64::from(x.response_s)))
+                        }
+                        Scored::Timeout => None,
+                    },
+                    done: truth.made.zip(truth.response_s),
+                });
+            }
             let measured = match t.scored {
                 Scored::Correct(x) => Some(f64::from(x.response_s)),
                 _ => None,
@@ -315,6 +354,32 @@ pub fn markdown(a: &Agreement) -> String {
              {bias:+.3} s, mean absolute {m:.3} s, largest {max:.3} s.",
             a.rt_errors.len()
         );
+    }
+    if !a.mismatches.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n### The trials scored otherwise than they were\n\n| participant | asked by | game | \
+             trial | asked | measured | the child began |\n|---|---|---|---:|---|---|---|"
+        );
+        let what = |x: Option<(Gesture, f64)>| {
+            x.map_or("nothing (time-out)".into(), |(g, t)| {
+                format!("{} at {t:.2} s", g.name())
+            })
+        };
+        for m in &a.mismatches {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} |",
+                m.participant,
+                m.asker.name(),
+                m.game.name(),
+                m.trial,
+                m.asked.name(),
+                what(m.measured),
+                what(m.done)
+            );
+        }
+        s.push('\n');
     }
     s
 }

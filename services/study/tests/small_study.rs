@@ -106,4 +106,17 @@ fn a_small_study_measures_what_the_children_did() {
     assert_eq!(a.cells.len(), 16);
     let md = bica_study::agreement::markdown(&a);
     assert!(md.contains("| **all** |"), "{md}");
+    // every trial scored otherwise is listed, with what the child did
+    assert_eq!(a.mismatches.len() as u32, a.trials - a.outcomes_right);
+    for m in &a.mismatches {
+        let row = format!(
+            "| {} | {} | {} | {} | {} |",
+            m.participant,
+            m.asker.name(),
+            m.game.name(),
+            m.trial,
+            m.asked.name()
+        );
+        assert!(md.contains(&row), "{row} not in\n{md}");
+    }
 }
