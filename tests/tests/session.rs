@@ -112,14 +112,24 @@ fn a_short_session_of_the_four_games_is_played_and_every_trial_recorded() {
         for (k, (t, limbic)) in trials.iter().enumerate() {
             assert_eq!(t.ordinal, k as u32);
             // stand-up sit-down asks a seated child (as each begins) to stand, a standing
-            // one to sit; the other games ask their gestures in turn
-            let expected = if g == Game::StandUpSitDown {
+            // one to sit, by the posture perception sees: after a stand-up it recognised,
+            // sit down; after anything else, stand up, or sit down where perception saw the
+            // child stand though it did not recognise the rising. The other games ask their
+            // gestures in turn.
+            if g == Game::StandUpSitDown {
                 let stood = k > 0 && trials[k - 1].0.recognised.as_deref() == Some("stand-up");
-                if stood { "sit-down" } else { "stand-up" }
+                let allowed: &[&str] = match (k, stood) {
+                    (0, _) => &["stand-up"],
+                    (_, true) => &["sit-down"],
+                    _ => &["stand-up", "sit-down"],
+                };
+                assert!(
+                    allowed.contains(&t.asked.as_str()),
+                    "{name} trial {k}: {t:?}"
+                );
             } else {
-                g.asked()[k].name()
-            };
-            assert_eq!(t.asked, expected, "{name} trial {k}");
+                assert_eq!(t.asked, g.asked()[k].name(), "{name} trial {k}");
+            }
             match t.outcome {
                 Outcome::Timeout => assert!(t.response_s.is_none() && t.recognised.is_none()),
                 o => {
