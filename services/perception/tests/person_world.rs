@@ -38,10 +38,10 @@ fn the_childs_answers_and_face_are_seen_on_new_seeds() {
         } else if o.answer.gesture.is_some() {
             assert!(o.answer.error > 50.0, "{o:?}");
         }
-        // perception's onset follows the truth's start: the body takes time to get there
+        // perception's onset is where the movement began: near the truth's start, either
+        // side (the evaluation's spread on seeds 5000-5005: -0.25 to +0.26 s)
         if let Some(t) = o.performed_after_s {
-            assert!(o.answer.response_time_s >= t - 0.1, "{o:?}");
-            assert!(o.answer.response_time_s < t + 2.5, "{o:?}");
+            assert!((o.answer.response_time_s - t).abs() < 0.5, "{o:?}");
         }
     }
     assert!(
