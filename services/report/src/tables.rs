@@ -127,7 +127,9 @@ pub fn tables(rows: &[TrialRow], games: &[&str]) -> Tables {
     let mut cells: BTreeMap<CellKey, Cell> = BTreeMap::new();
     let mut participants: BTreeMap<(String, String, String), Cell> = BTreeMap::new();
     let mut who: BTreeMap<CellKey, BTreeSet<&str>> = BTreeMap::new();
+    let mut group_of: BTreeMap<&str, &str> = BTreeMap::new();
     for r in rows {
+        group_of.insert(&r.participant, &r.group);
         let (o, rt) = (r.trial.outcome, r.trial.response_s);
         let key = (r.asker.clone(), r.game.clone(), r.group.clone());
         who.entry(key.clone()).or_default().insert(&r.participant);
@@ -184,10 +186,6 @@ pub fn tables(rows: &[TrialRow], games: &[&str]) -> Tables {
         e.achieved += cell.achieved;
         e.total += cell.total;
         e.response_sum_s += cell.response_sum_s;
-    }
-    let mut group_of: BTreeMap<&str, &str> = BTreeMap::new();
-    for r in rows {
-        group_of.insert(&r.participant, &r.group);
     }
     let groups: BTreeSet<&str> = group_of.values().copied().collect();
     let paired_by_group = groups

@@ -267,6 +267,30 @@ pub fn agreement(played: &[Played]) -> Agreement {
     a
 }
 
+/// One cell's row of the tables, labelled `group` and `game`.
+fn row(s: &mut String, group: &str, game: &str, c: &Cell) {
+    let (m, t) = c.ability();
+    let (mr, tr) = c.response();
+    let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
+    let agree = match (c.ability_agrees(), c.response_agrees()) {
+        (true, Some(true) | None) => "yes",
+        _ => "**no**",
+    };
+    let _ = writeln!(
+        s,
+        "| {group} | {game} | {} | {}/{} ({m:.2}) | {}/{} ({t:.2}) | {:.2} | {} | {} | {} | {agree} |",
+        c.trials,
+        c.measured_achieved,
+        c.trials,
+        c.true_achieved,
+        c.trials,
+        c.ability_se(),
+        f(mr),
+        f(tr),
+        f(c.response_se()),
+    );
+}
+
 /// The comparison as Markdown: a table per condition, then the trial-level figures.
 pub fn markdown(a: &Agreement) -> String {
     let mut s = String::new();
@@ -293,51 +317,9 @@ pub fn markdown(a: &Agreement) -> String {
         );
         let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|:---:|");
         for c in a.cells.iter().filter(|c| c.asker == asker) {
-            let (m, t) = c.ability();
-            let (mr, tr) = c.response();
-            let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
-            let agree = match (c.ability_agrees(), c.response_agrees()) {
-                (true, Some(true) | None) => "yes",
-                _ => "**no**",
-            };
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {}/{} ({m:.2}) | {}/{} ({t:.2}) | {:.2} | {} | {} | {} | {agree} |",
-                c.group,
-                c.game.name(),
-                c.trials,
-                c.measured_achieved,
-                c.trials,
-                c.true_achieved,
-                c.trials,
-                c.ability_se(),
-                f(mr),
-                f(tr),
-                f(c.response_se()),
-            );
+            row(&mut s, c.group, c.game.name(), c);
         }
-        let p = a.pooled(Some(asker));
-        let (m, t) = p.ability();
-        let (mr, tr) = p.response();
-        let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.2}"));
-        let _ = writeln!(
-            s,
-            "| **all** | | {} | {}/{} ({m:.2}) | {}/{} ({t:.2}) | {:.2} | {} | {} | {} | {} |",
-            p.trials,
-            p.measured_achieved,
-            p.trials,
-            p.true_achieved,
-            p.trials,
-            p.ability_se(),
-            f(mr),
-            f(tr),
-            f(p.response_se()),
-            if p.ability_agrees() && p.response_agrees() != Some(false) {
-                "yes"
-            } else {
-                "**no**"
-            },
-        );
+        row(&mut s, "**all**", "", &a.pooled(Some(asker)));
         s.push('\n');
     }
     let _ = writeln!(

@@ -134,8 +134,8 @@ impl Answers {
         }
         if self.asked.is_none_or(|a| a.number != request.request) {
             // a gesture carried over answers nothing until it ends, unless it is the one asked
-            self.carried = before.filter(|g| Some(*g) != Gesture::from_id(request.gesture));
-            self.asked = Gesture::from_id(request.gesture).map(|gesture| Asked {
+            self.carried = before.filter(|g| Some(*g) != asked_now);
+            self.asked = asked_now.map(|gesture| Asked {
                 number: request.request,
                 gesture,
                 requested_ns: request.requested_ns,
