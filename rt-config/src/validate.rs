@@ -141,6 +141,19 @@ fn check_daemon(c: &SystemConfig, name: &str, d: &DaemonConfig, cpus: usize, out
             "1..=99 with sched = \"fifo\"",
         );
     }
+    // The simulated world's physics (rapier3d) allocates when it meets a new contact, and no
+    // SCHED_FIFO loop of bica may allocate (docs/world.md).
+    let program = d.binary.clone().unwrap_or_else(|| format!("bica-{name}"));
+    let runs_world = std::path::Path::new(&program)
+        .file_name()
+        .is_some_and(|f| f == "bica-world");
+    if runs_world && d.sched == SchedPolicy::Fifo {
+        out.add(
+            key("sched"),
+            "the simulated world's physics allocates, which no SCHED_FIFO loop may".to_string(),
+            "\"other\" for bica-world",
+        );
+    }
     if let Some(us) = d.wake_latency_us.filter(|&us| us > 2_000_000_000) {
         out.add(
             key("wake_latency_us"),
@@ -329,6 +342,23 @@ mod tests {
             keys("[daemons.kinect]\npriority = 0\n"),
             ["daemons.kinect.priority"]
         );
+    }
+
+    #[test]
+    fn the_world_under_sched_fifo_is_refused() {
+        assert_eq!(
+            keys("[daemons.world]\nsched = \"fifo\"\npriority = 30\n"),
+            ["daemons.world.sched"]
+        );
+        // by its program too, under another name
+        assert_eq!(
+            keys(
+                "[daemons.sim]\nbinary = \"/opt/bica/bica-world\"\nperiod_us = 2500\nsched = \"fifo\"\npriority = 30\n"
+            ),
+            ["daemons.sim.sched"]
+        );
+        let other = load_str("t.toml", "[daemons.world]\nsched = \"other\"\n").unwrap();
+        assert_eq!(other.daemons["world"].sched, crate::SchedPolicy::Other);
     }
 
     #[test]
