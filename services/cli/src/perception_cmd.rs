@@ -8,10 +8,10 @@ use anyhow::Context;
 use clap::Subcommand;
 use rayon::prelude::*;
 
-use bica_perception::dataset::{self, Collector, Sample, Tally};
-use bica_perception::evaluate::{self, Model, Settings, report};
 use bica_perception::temporal::mlp::{Mlp, Training};
-use bica_perception::temporal::models::{self, Models};
+use bica_perception::temporal::models::Models;
+use bica_perception_lab::dataset::{self, Collector, Sample, Tally};
+use bica_perception_lab::evaluate::{self, Model, Settings, report};
 use bica_shm_types::task::{Colour, Shape};
 
 #[derive(Debug, Subcommand)]
@@ -562,11 +562,16 @@ fn train(
     };
     let colour = fit(
         "colour",
-        models::sample_colour,
+        bica_perception_lab::dataset::sample_colour,
         &colour_y,
         Colour::ALL.len(),
     )?;
-    let shape = fit("shape", models::sample_shape, &shape_y, Shape::ALL.len())?;
+    let shape = fit(
+        "shape",
+        bica_perception_lab::dataset::sample_shape,
+        &shape_y,
+        Shape::ALL.len(),
+    )?;
     let trained = format!(
         "bica perception train: {} samples of {} ({} held out by scene), {epochs} epochs, seed {seed}",
         train.len(),

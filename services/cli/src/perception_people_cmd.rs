@@ -7,11 +7,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::Context;
 use rayon::prelude::*;
 
-use bica_perception::evaluate::{self, people};
 use bica_perception::gestures::model::PeopleModels;
-use bica_perception::gestures::training::{self, PersonSample};
-use bica_perception::play::{ChildProfile, PlaySettings};
 use bica_perception::temporal::mlp::Training;
+use bica_perception_lab::evaluate::{self, people};
+use bica_perception_lab::people_training::{self, PersonSample};
+use bica_perception_lab::play::{ChildProfile, PlaySettings};
 
 /// The longest play the command runs (s): ten minutes of the world per seed and profile.
 pub const MAX_SECONDS: f64 = 600.0;
@@ -42,7 +42,7 @@ pub fn train_people(
     let results: Vec<anyhow::Result<Vec<PersonSample>>> = jobs
         .par_iter()
         .map(|&(s, p)| {
-            let samples = training::collect(s, p, seconds, PlaySettings::default())?;
+            let samples = people_training::collect(s, p, seconds, PlaySettings::default())?;
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             eprintln!(
                 "perception train-people: {n}/{} plays ({} frames of seed {s}, {})",
@@ -73,7 +73,7 @@ pub fn train_people(
         samples.len()
     );
     let (m, report) =
-        training::train(&samples, &t, trained).context("training the people networks")?;
+        people_training::train(&samples, &t, trained).context("training the people networks")?;
     eprintln!(
         "perception train-people: gesture network right on {:.1}% of its {} training frames, face network on {:.1}% of {}",
         100.0 * report.gesture_accuracy,

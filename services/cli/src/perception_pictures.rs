@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use anyhow::Context;
-use bica_perception::evaluate::{Evaluation, Model, Task};
+use bica_perception_lab::evaluate::{Evaluation, Model, Task};
 use plotters::prelude::*;
 
 const W: u32 = 1100;

@@ -6,9 +6,9 @@ use std::path::Path;
 use anyhow::Context;
 
 use bica_hw::pointing::Arm;
-use bica_perception::evaluate::pointing::{self, PointingSettings};
-use bica_perception::evaluate::report;
 use bica_perception::robot_pointing::{self, DEFAULT_REGION};
+use bica_perception_lab::evaluate::pointing::{self, PointingSettings};
+use bica_perception_lab::evaluate::report;
 
 /// Trains the MLP 1x10 on `samples` postures of the robot's arm (and reports its share right
 /// on `test` others), and writes the models file.

@@ -579,8 +579,8 @@ fn perception_evaluate_names_a_bad_file_and_refuses_a_linked_report() {
         &empty,
         format!(
             "{}\n{}\n",
-            bica_perception::dataset::CSV_VERSION_LINE,
-            bica_perception::dataset::CSV_HEADER
+            bica_perception_lab::dataset::CSV_VERSION_LINE,
+            bica_perception_lab::dataset::CSV_HEADER
         ),
     )
     .unwrap();

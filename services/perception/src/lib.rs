@@ -19,21 +19,19 @@
 //!   in the table's [`region`] of the image only.
 //! - [`percept`]: a frame's sight and the partner's answers as the `PerceptFrame`.
 //! - [`daemon`]: the `bica-perception` daemon's task around all of it.
-//! - [`dataset`]: labelled objects from the simulated world, for the temporal lobe's models.
-//! - [`play`]: the world's child in scripted games, for the gesture, face and answer stages.
+//!
+//! The datasets, training and evaluation are offline work, in `bica-perception-lab`
+//! (`tools/perception-lab/`): the daemon links neither the simulated world nor smartcore.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod attention;
 pub mod daemon;
-pub mod dataset;
-pub mod evaluate;
 pub mod gestures;
 pub mod parietal;
 pub mod percept;
 pub mod pipeline;
-pub mod play;
 pub mod region;
 pub mod robot_pointing;
 pub mod temporal;

@@ -10,8 +10,8 @@ use bica_shm_types::TaskRequest;
 use bica_shm_types::percept::{MAX_OBJECTS, NONE, ObjectPercept, posture};
 
 use crate::attention::Performance;
+pub use crate::gestures::answers::HOLD_FRAMES;
 use crate::gestures::answers::{Answer, Answers};
-pub use crate::gestures::scoring::HOLD_FRAMES;
 use crate::pipeline::Sight;
 
 /// The shortest response time a frame reports, s: one Kinect frame. A gesture first seen in

@@ -5,7 +5,7 @@
 //! pinned by `bica-runtime`'s `no_alloc` test).
 
 use bica_alloc_count::allocations;
-use bica_perception::play::{ChildProfile, scene};
+use bica_perception_lab::play::{ChildProfile, scene};
 use bica_runtime::clock::now_ns;
 use bica_runtime::daemon::Setup;
 use bica_runtime::faults::{FaultKind, faults};

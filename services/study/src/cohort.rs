@@ -6,7 +6,7 @@
 //! A child is a seed: the world's scene under it (their looks, height and behaviour) is the same
 //! in both conditions; their answers follow their group's figures for the condition.
 
-use bica_perception::play::ChildProfile;
+use bica_perception_lab::play::ChildProfile;
 use bica_scenario::plan::{Group, Plan, Role, TRIALS};
 use bica_shm_types::task::Asker;
 

@@ -13,8 +13,8 @@ use bica_limbic::system::{Event, LimbicParams, LimbicSystem};
 use bica_perception::gestures::model::PeopleModels;
 use bica_perception::percept::{self, Answering, HOLD_FRAMES, PERFORMANCE_WINDOW};
 use bica_perception::pipeline::Pipeline;
-use bica_perception::play;
 use bica_perception::temporal::models::Models;
+use bica_perception_lab::play;
 use bica_scenario::course::{Course, LimbicView, Outputs};
 use bica_scenario::record::{Record, TrialRecord};
 use bica_scenario::session::{

@@ -33,6 +33,9 @@ use super::PersonSeen;
 use super::model::PeopleModels;
 use super::onset::Movement;
 
+/// Frames a gesture must be held to be an answer: half a second.
+pub const HOLD_FRAMES: usize = 15;
+
 /// The largest error.
 pub const MAX_ERROR: f32 = 100.0;
 /// A frame counts toward a gesture's run when the network gives it at least this: a body

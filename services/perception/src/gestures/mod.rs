@@ -6,9 +6,9 @@
 //!   versioned file.
 //! - [`answers`]: a request's answer: the gesture's onset, its error, the TF bit, or the
 //!   time-out.
-//! - [`training`]: frames of the world's child labelled by the world's truth, and the networks
-//!   trained on them.
-//! - [`scoring`]: a play's answers and frames against the truth.
+//!
+//! Training the networks and scoring them on the world's child are offline work, in
+//! `bica-perception-lab`.
 //!
 //! The gesture's "likelihood" (4.2.1) is the network's probability of each gesture given the
 //! frame; the most likely is the recognised one. A face is present when the face network says
@@ -18,8 +18,6 @@ pub mod answers;
 pub mod features;
 pub mod model;
 pub mod onset;
-pub mod scoring;
-pub mod training;
 
 use bica_shm_types::kinect::Skeleton;
 use bica_shm_types::task::Gesture;

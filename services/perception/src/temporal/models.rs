@@ -11,7 +11,6 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use super::mlp::{Mlp, MlpError};
-use crate::dataset::Sample;
 use crate::visual_cortex::Object;
 
 /// The file's format name.
@@ -204,18 +203,6 @@ pub fn colour_features(o: &Object) -> [f32; 3] {
 pub fn shape_features(o: &Object) -> [f32; 6] {
     [
         o.shape[0], o.shape[1], o.shape[2], o.fill, o.height_m, o.flat_top,
-    ]
-}
-
-/// A sample's colour features (as [`colour_features`] of its object).
-pub fn sample_colour(s: &Sample) -> Vec<f32> {
-    s.rgb.to_vec()
-}
-
-/// A sample's shape features (as [`shape_features`] of its object).
-pub fn sample_shape(s: &Sample) -> Vec<f32> {
-    vec![
-        s.size[0], s.size[1], s.size[2], s.fill, s.height_m, s.flat_top,
     ]
 }
 

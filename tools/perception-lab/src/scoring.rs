@@ -4,17 +4,16 @@
 
 use bica_shm_types::task::Gesture;
 
-use super::PersonSense;
-use super::answers::{Answer, Answers};
-use super::model::{GESTURES, PeopleModels};
-use super::training::{CollectError, held_gesture};
 use crate::evaluate::metrics::Confusion;
+use crate::people_training::{CollectError, held_gesture};
 use crate::play::{ChildProfile, Play, PlaySettings, scene};
-use crate::thalamus::depth::DepthImage;
-use crate::thalamus::{tracked_person, up_of};
+use bica_perception::gestures::PersonSense;
+use bica_perception::gestures::answers::{Answer, Answers};
+use bica_perception::gestures::model::{GESTURES, PeopleModels};
+use bica_perception::thalamus::depth::DepthImage;
+use bica_perception::thalamus::{tracked_person, up_of};
 
-/// Frames a gesture must be held to be an answer: half a second.
-pub const HOLD_FRAMES: usize = 15;
+pub use bica_perception::gestures::answers::HOLD_FRAMES;
 
 /// One request's outcome.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -25,10 +25,10 @@ use glam::{Vec2, Vec3};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::thalamus::depth::DepthImage;
-use crate::thalamus::hsv::HsvImage;
-use crate::visual_cortex::table::{Table, TableFinder, TableSearch};
-use crate::visual_cortex::{Object, VisualCortex, VisualSettings};
+use bica_perception::thalamus::depth::DepthImage;
+use bica_perception::thalamus::hsv::HsvImage;
+use bica_perception::visual_cortex::table::{Table, TableFinder, TableSearch};
+use bica_perception::visual_cortex::{Object, VisualCortex, VisualSettings};
 
 /// Side of an object's patches (pixels): the CNN's input.
 pub const PATCH: usize = 16;
@@ -537,6 +537,18 @@ pub fn from_csv(origin: &str, text: &str) -> Result<Vec<Sample>, ParseError> {
         });
     }
     Ok(out)
+}
+
+/// A sample's colour features (as [`colour_features`](bica_perception::temporal::models::colour_features) of its object).
+pub fn sample_colour(s: &Sample) -> Vec<f32> {
+    s.rgb.to_vec()
+}
+
+/// A sample's shape features (as [`shape_features`](bica_perception::temporal::models::shape_features) of its object).
+pub fn sample_shape(s: &Sample) -> Vec<f32> {
+    vec![
+        s.size[0], s.size[1], s.size[2], s.fill, s.height_m, s.flat_top,
+    ]
 }
 
 #[cfg(test)]

@@ -1,8 +1,8 @@
 //! The classifier comparison end to end on a few scenes the `Collector` draws from the world:
 //! every model is trained, tested and reported; a class missing from training is refused.
 
-use bica_perception::dataset::{Collector, Sample};
-use bica_perception::evaluate::{self, EvalError, Model, Settings, Task, report};
+use bica_perception_lab::dataset::{Collector, Sample};
+use bica_perception_lab::evaluate::{self, EvalError, Model, Settings, Task, report};
 
 fn samples(seeds: std::ops::Range<u64>) -> Vec<Sample> {
     let mut c = Collector::new();

@@ -11,8 +11,8 @@
 //! - [`pointing`]: the robot's pointing regressions (Table 3.2) and the person's pointed object.
 //! - [`people`]: the person's gestures, answers and face on plays of the world's child.
 //!
-//! The MLP is the thesis's own (eq 3.1, [`crate::temporal::mlp`]) on the features of the
-//! models file ([`crate::temporal::models`]).
+//! The MLP is the thesis's own (eq 3.1, [`bica_perception::temporal::mlp`]) on the features of the
+//! models file ([`bica_perception::temporal::models`]).
 
 pub mod classifiers;
 pub mod cnn;
@@ -27,8 +27,8 @@ use std::time::Instant;
 use bica_shm_types::task::{Colour, Shape};
 
 use crate::dataset::Sample;
-use crate::temporal::mlp::{Mlp, Training};
-use crate::temporal::models;
+use bica_perception::temporal::mlp::{Mlp, Training};
+
 use classifiers::{ClassifierSettings, Scored};
 use cnn::{Cnn, CnnTraining};
 use metrics::{Confusion, Roc};
@@ -73,8 +73,8 @@ impl Task {
     /// A sample's features for the MLP and the smartcore models (the models file's).
     pub fn features(self, s: &Sample) -> Vec<f32> {
         match self {
-            Task::Colour => models::sample_colour(s),
-            Task::Shape => models::sample_shape(s),
+            Task::Colour => crate::dataset::sample_colour(s),
+            Task::Shape => crate::dataset::sample_shape(s),
         }
     }
 }

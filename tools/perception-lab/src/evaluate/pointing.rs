@@ -1,7 +1,7 @@
 //! Pointing in `bica perception evaluate` (thesis 3.3.2.2, Table 3.2):
 //!
 //! - **Table 3.2**: the regressions from a target's location to the robot's pointing posture,
-//!   side by side: the MLP 1x10 ([`crate::robot_pointing`]), smartcore's epsilon-SVR (RBF
+//!   side by side: the MLP 1x10 ([`bica_perception::robot_pointing`]), smartcore's epsilon-SVR (RBF
 //!   kernel, one per output), its decision tree regressor, and a polynomial regression (degree
 //!   3, least squares by smartcore's linear regression on the monomials), each trained on one
 //!   set of the arm's postures and scored on another: the share of targets whose predicted
@@ -33,10 +33,10 @@ use smartcore::tree::decision_tree_regressor::{
 use super::EvalError;
 use super::classifiers::Standardiser;
 use super::report::Section;
-use crate::pipeline::Pipeline;
 use crate::play::{self, ChildProfile};
-use crate::robot_pointing::{self, DEFAULT_REGION, HIT_M, PointingSample};
-use crate::temporal::mlp::Training;
+use bica_perception::pipeline::Pipeline;
+use bica_perception::robot_pointing::{self, DEFAULT_REGION, HIT_M, PointingSample};
+use bica_perception::temporal::mlp::Training;
 
 /// How long into a pointing gesture its arm counts as arrived (s): the child reaches in 1 s.
 pub const SETTLED_S: f64 = 1.2;
@@ -466,8 +466,8 @@ pub fn person(
         .flat_map(|k| ChildProfile::BOTH.map(|p| (s.first_seed + k, p)))
         .collect();
     let models = || {
-        let m = crate::temporal::models::Models::embedded();
-        let p = crate::gestures::model::PeopleModels::embedded();
+        let m = bica_perception::temporal::models::Models::embedded();
+        let p = bica_perception::gestures::model::PeopleModels::embedded();
         match (m, p) {
             (Ok(m), Ok(p)) => Ok(Pipeline::new(m, p)),
             (Err(e), _) | (_, Err(e)) => Err(EvalError::Model {

@@ -1,6 +1,6 @@
 //! The person's recognition measured (issue 14; thesis 4.2.1 and 4.3.2): the people networks
 //! on plays of the world's child ([`crate::play`]) under seeds of their own, both profiles,
-//! scored against the world's truth by [`crate::gestures::scoring::score_play`].
+//! scored against the world's truth by [`crate::scoring::score_play`].
 //!
 //! - **Answers**: each request's answer against what the child did, the gesture they began in
 //!   answer or a time-out (issue 14: at least 95 % recognised).
@@ -17,9 +17,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use bica_shm_types::task::Gesture;
 
 use super::report::Section;
-use crate::gestures::model::{GESTURES, PeopleModels};
-use crate::gestures::scoring::{Outcome, PlayScore, score_play};
 use crate::play::ChildProfile;
+use crate::scoring::{Outcome, PlayScore, score_play};
+use bica_perception::gestures::model::{GESTURES, PeopleModels};
 
 /// Issue 14's target for the answers recognised.
 pub const TARGET_ANSWERS: f64 = 0.95;
@@ -417,7 +417,7 @@ pub fn summary_text(e: &PeopleEvaluation) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gestures::answers::Answer;
+    use bica_perception::gestures::answers::Answer;
 
     fn outcome(asked: Gesture, seen: Option<Gesture>, did: Option<Gesture>, rt: f32) -> Outcome {
         Outcome {

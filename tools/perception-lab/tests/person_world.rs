@@ -3,8 +3,8 @@
 //! did (or as time-outs), and the face's presence matches the world's truth frame by frame.
 
 use bica_perception::gestures::model::PeopleModels;
-use bica_perception::gestures::scoring::{PlayScore, score_play};
-use bica_perception::play::ChildProfile;
+use bica_perception_lab::play::ChildProfile;
+use bica_perception_lab::scoring::{PlayScore, score_play};
 
 #[test]
 fn the_childs_answers_and_face_are_seen_on_new_seeds() {
@@ -61,8 +61,8 @@ fn the_childs_answers_and_face_are_seen_on_new_seeds() {
 #[test]
 fn seeing_for_the_person_only_sees_the_same_person() {
     use bica_perception::pipeline::Pipeline;
-    use bica_perception::play::{Play, PlaySettings, scene};
     use bica_perception::temporal::models::Models;
+    use bica_perception_lab::play::{Play, PlaySettings, scene};
     let (models, people) = (
         Models::embedded().unwrap(),
         PeopleModels::embedded().unwrap(),

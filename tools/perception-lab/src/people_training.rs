@@ -8,12 +8,14 @@ use bica_shm_types::WorldTruth;
 use bica_shm_types::task::Gesture;
 use bica_world::people::gestures::reach_time;
 
-use super::features::{FEATURES, History, frame_features, head_cover, mirrored};
-use super::model::{FACE_CLASSES, GESTURES, PeopleModels, face_inputs};
 use crate::play::{ChildProfile, Play, PlaySettings, scene};
-use crate::temporal::mlp::{Mlp, MlpError, Training};
-use crate::thalamus::depth::DepthImage;
-use crate::thalamus::{tracked_person, up_of};
+use bica_perception::gestures::features::{
+    FEATURES, History, frame_features, head_cover, mirrored,
+};
+use bica_perception::gestures::model::{FACE_CLASSES, GESTURES, PeopleModels, face_inputs};
+use bica_perception::temporal::mlp::{Mlp, MlpError, Training};
+use bica_perception::thalamus::depth::DepthImage;
+use bica_perception::thalamus::{tracked_person, up_of};
 
 /// One labelled frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
