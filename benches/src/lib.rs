@@ -25,6 +25,7 @@ pub mod load;
 pub mod perception;
 pub mod plot;
 pub mod probe;
+pub mod probe_streams;
 pub mod servos;
 pub mod ticks;
 pub mod world;

@@ -36,8 +36,8 @@ pub fn run(config: &SystemConfig, args: &LoadArgs) -> anyhow::Result<()> {
     let mut ipc_cfg = config.ipc.clone();
     ipc_cfg.prefix = args.prefix.clone();
     let ipc = Ipc::new(&ipc_cfg, "bench-load")?;
-    let large = config.stream("bench_large")?;
-    let small = config.stream("bench_small")?;
+    let large = &crate::probe_streams::large();
+    let small = &crate::probe_streams::small();
     let mut large_pub = ipc.publisher::<KinectFrame>(large)?;
     let mut small_pub = ipc.publisher::<SmallProbe>(small)?;
 

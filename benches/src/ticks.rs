@@ -189,7 +189,7 @@ pub fn run(
     let stop = Arc::new(AtomicBool::new(false));
 
     // 1. The transport receiver, before the load starts publishing.
-    let receiver = start_receiver(config, &ipc_cfg, args.priority, &stop)?;
+    let receiver = start_receiver(&ipc_cfg, args.priority, &stop)?;
     // 2. The load process.
     let mut load = spawn_load(config_file, args.seconds, args.burn_percent, &prefix)?;
     std::thread::sleep(Duration::from_millis(300));
@@ -245,18 +245,17 @@ pub fn run(
 
 /// Starts the thread that receives the load's frames; returns once it is subscribed.
 fn start_receiver(
-    config: &SystemConfig,
     ipc_cfg: &bica_rt_config::IpcConfig,
     priority: u8,
     stop: &Arc<AtomicBool>,
 ) -> anyhow::Result<std::thread::JoinHandle<Result<Transport, String>>> {
     let (ready_tx, ready_rx) = crossbeam_channel::bounded(1);
     let receiver = {
-        let (config, ipc_cfg, stop) = (config.clone(), ipc_cfg.clone(), stop.clone());
+        let (ipc_cfg, stop) = (ipc_cfg.clone(), stop.clone());
         let priority = priority.saturating_sub(10).max(1);
         std::thread::Builder::new()
             .name("transport-rx".into())
-            .spawn(move || receive_transport(&config, &ipc_cfg, priority, &stop, ready_tx))?
+            .spawn(move || receive_transport(&ipc_cfg, priority, &stop, ready_tx))?
     };
     ready_rx
         .recv_timeout(Duration::from_secs(10))
@@ -627,7 +626,6 @@ struct Transport {
 }
 
 fn receive_transport(
-    config: &SystemConfig,
     ipc_cfg: &bica_rt_config::IpcConfig,
     priority: u8,
     stop: &AtomicBool,
@@ -642,8 +640,8 @@ fn receive_transport(
         let mut outcome = RtOutcome::default();
         bica_rt_config::apply_thread_settings(&rx_cfg, &mut outcome);
         let ipc = Ipc::new(ipc_cfg, "bench-rx")?;
-        let small = config.stream("bench_small")?;
-        let large = config.stream("bench_large")?;
+        let small = &crate::probe_streams::small();
+        let large = &crate::probe_streams::large();
         Ok((
             ipc.subscriber::<SmallProbe>(small)?,
             ipc.subscriber::<KinectFrame>(large)?,

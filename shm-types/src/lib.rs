@@ -29,7 +29,7 @@ pub use limbic::{ActionSelection, LINE_SNAPSHOT, LimbicState, PLANE_SNAPSHOT};
 pub use percept::PerceptFrame;
 pub use pointing::{GestureRequest, PointRequest};
 pub use scenario::{ScenarioState, Utterance};
-pub use servo::{ServoCommands, ServoStates};
+pub use servo::ServoStates;
 pub use task::TaskRequest;
 pub use world::{WorldStatus, WorldTruth};
 

@@ -15,8 +15,6 @@ pub const PERCEPT: &str = "bica/perception/percept";
 pub const LIMBIC_STATE: &str = "bica/limbic/state";
 /// Actions selected by the basal ganglia.
 pub const ACTION_SELECTION: &str = "bica/limbic/action";
-/// Goal positions and speeds for the 18 servos.
-pub const SERVO_COMMANDS: &str = "bica/motor/servo-commands";
 /// Requests to the motor daemon to point at a place.
 pub const POINT_REQUEST: &str = "bica/motor/point";
 /// Requests to the motor daemon to play a gesture (the games' demonstrations).
@@ -35,10 +33,6 @@ pub const WORLD_TRUTH: &str = "bica/world/truth";
 pub const WORLD_STATUS: &str = "bica/world/status";
 /// Health frames of every daemon (one publisher per daemon).
 pub const HEALTH: &str = "bica/health";
-/// The latency harness's small (64 B) transport probe.
-pub const BENCH_SMALL: &str = "bica/bench/small";
-/// The latency harness's Kinect-sized transport probe.
-pub const BENCH_LARGE: &str = "bica/bench/large";
 
 /// Every stream by its short name in the configuration (`[streams.<short>]`), with its default
 /// service name. The configuration takes its `service` defaults from here.
@@ -48,7 +42,6 @@ pub const STREAMS: &[(&str, &str)] = &[
     ("percept", PERCEPT),
     ("limbic_state", LIMBIC_STATE),
     ("action_selection", ACTION_SELECTION),
-    ("servo_commands", SERVO_COMMANDS),
     ("servo_states", SERVO_STATES),
     ("point_request", POINT_REQUEST),
     ("gesture_request", GESTURE_REQUEST),
@@ -58,8 +51,6 @@ pub const STREAMS: &[(&str, &str)] = &[
     ("world_truth", WORLD_TRUTH),
     ("world_status", WORLD_STATUS),
     ("health", HEALTH),
-    ("bench_small", BENCH_SMALL),
-    ("bench_large", BENCH_LARGE),
 ];
 
 /// The default service name of the stream with this short name.

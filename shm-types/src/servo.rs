@@ -1,5 +1,6 @@
-//! Commands to and states from the Bioloid's 18 AX-12A servos. Values are in the servo's own
-//! units (AX-12A control table), so the motor daemon writes them to the bus without conversion.
+//! States from the Bioloid's 18 AX-12A servos, in the servo's own units (AX-12A control
+//! table), as the motor daemon read them from the bus. Nothing outside the motor daemon commands
+//! the servos: it takes requests (point, gesture) and keeps its goals on its own bus thread.
 
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
@@ -8,27 +9,6 @@ use crate::header::FrameHeader;
 
 /// Servos on the Bioloid humanoid.
 pub const SERVO_COUNT: usize = 18;
-
-/// Goals for every servo, written as one synchronised bus write.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("bica.ServoCommands")]
-pub struct ServoCommands {
-    /// The common header.
-    pub header: FrameHeader,
-    /// Goal position, 0..1023 (0..300 degrees).
-    pub goal_position: [u16; SERVO_COUNT],
-    /// Moving speed, 0..1023 (0 = as fast as possible).
-    pub moving_speed: [u16; SERVO_COUNT],
-    /// Torque limit, 0..1023.
-    pub torque_limit: [u16; SERVO_COUNT],
-    /// 1 = torque on, 0 = limp.
-    pub torque_enable: [u8; SERVO_COUNT],
-    /// Reserved, zero.
-    pub reserved: [u8; 10],
-}
-crate::impl_frame!(ServoCommands, "bica.ServoCommands", 1);
-crate::assert_frame_size!(ServoCommands, 32 + 3 * 36 + 18 + 10);
 
 /// What the servos reported in one bus read.
 #[repr(C)]
