@@ -19,7 +19,7 @@ use bica_rt_config::SystemConfig;
 /// Generous bound for anything that should happen "soon" on a loaded 2-core VM.
 pub const SOON: Duration = Duration::from_secs(15);
 
-/// A built binary of the workspace (`cargo test --workspace` builds them all).
+/// A built binary of the workspace (the tests of the whole workspace build them all).
 pub fn bin(name: &str) -> PathBuf {
     let exe = std::env::current_exe().expect("test binary path");
     // target/<profile>/deps/<test> -> target/<profile>/<name>
@@ -27,7 +27,7 @@ pub fn bin(name: &str) -> PathBuf {
     let path = dir.join(name);
     assert!(
         path.is_file(),
-        "{} is not built: run the tests with `cargo test --workspace`",
+        "{} is not built: run the tests of the whole workspace (`cargo nextest run --workspace`)",
         path.display()
     );
     path
