@@ -2,6 +2,7 @@
 //! `bica dxl`: a Dynamixel tool in the spirit of ROBOTIS's Wizard, against a real port or the
 //! virtual bus: scan, ping, read, write, set-id, set-baud, monitor.
 
+use bica_hw::units;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -312,15 +313,15 @@ fn in_units(reg: Register, raw: u16) -> String {
         "goal_position" | "present_position" | "cw_angle_limit" | "ccw_angle_limit" => {
             format!(
                 "{raw} ({:+.1} deg)",
-                ax12::position_to_rad(raw).to_degrees()
+                units::position_to_rad(raw).to_degrees()
             )
         }
         "moving_speed" if raw == 0 => "0 (no limit)".into(),
-        "moving_speed" => format!("{raw} ({:.2} rad/s)", ax12::speed_to_rad_s(raw)),
-        "present_speed" => format!("{raw} ({:+.2} rad/s)", ax12::present_speed_to_rad_s(raw)),
-        "present_load" => format!("{raw} ({:+.1} %)", 100.0 * ax12::load_to_fraction(raw)),
+        "moving_speed" => format!("{raw} ({:.2} rad/s)", units::speed_to_rad_s(raw)),
+        "present_speed" => format!("{raw} ({:+.2} rad/s)", units::present_speed_to_rad_s(raw)),
+        "present_load" => format!("{raw} ({:+.1} %)", 100.0 * units::load_to_fraction(raw)),
         "present_voltage" | "min_voltage" | "max_voltage" => {
-            format!("{raw} ({:.1} V)", ax12::volts(raw as u8))
+            format!("{raw} ({:.1} V)", units::volts(raw as u8))
         }
         "present_temperature" | "temperature_limit" => format!("{raw} ({raw} C)"),
         "baud_rate" => format!("{raw} ({} baud)", ax12::baud_of_code(raw as u8)),
@@ -479,10 +480,10 @@ fn state_line(reply: &bica_hw::dynamixel::bus::Reply) -> String {
     let word = |i: usize| u16::from_le_bytes([p[i], p[i + 1]]);
     format!(
         "pos {:+7.1} deg  speed {:+6.2} rad/s  load {:+6.1} %  {:4.1} V  {:3} C{}",
-        ax12::position_to_rad(word(0)).to_degrees(),
-        ax12::present_speed_to_rad_s(word(2)),
-        100.0 * ax12::load_to_fraction(word(4)),
-        ax12::volts(p[6]),
+        units::position_to_rad(word(0)).to_degrees(),
+        units::present_speed_to_rad_s(word(2)),
+        100.0 * units::load_to_fraction(word(4)),
+        units::volts(p[6]),
         p[7],
         if reply.alarms.is_empty() {
             String::new()

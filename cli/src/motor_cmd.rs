@@ -5,12 +5,12 @@
 //! clamps them. A page that loops (a block, a walk) is stopped after `--stop-after` seconds and
 //! ends through its exit pages, as RoboPlus stops it.
 
+use bica_hw::units;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::bail;
 use bica_hw::bioloid::{Bioloid, JOINT_NAMES};
-use bica_hw::dynamixel::ax12;
 use bica_motor::gestures::{self, Gesture};
 use bica_motor::motion::Player;
 use bica_motor::mtn::{MotionFile, SLOTS};
@@ -186,7 +186,7 @@ fn csv(rows: &[(f64, [u16; 18])], moving: &[usize]) -> std::io::Result<()> {
     writeln!(out, "t_s,id,angle_deg")?;
     for (t, goals) in rows {
         for &i in moving {
-            let deg = ax12::position_to_rad(goals[i]).to_degrees();
+            let deg = units::position_to_rad(goals[i]).to_degrees();
             writeln!(out, "{t:.2},{},{deg:.2}", i + 1)?;
         }
     }
@@ -224,7 +224,7 @@ fn draw(
         chart
             .draw_series(LineSeries::new(
                 rows.iter()
-                    .map(|(t, g)| (*t, ax12::position_to_rad(g[i]).to_degrees())),
+                    .map(|(t, g)| (*t, units::position_to_rad(g[i]).to_degrees())),
                 colour.stroke_width(2),
             ))
             .map_err(|e| fail(&e))?

@@ -74,11 +74,7 @@ pub fn train_pointing(
 
 fn arm_of(urdf: Option<&Path>) -> anyhow::Result<Arm> {
     Ok(match urdf {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("reading the robot description {}", p.display()))?;
-            Arm::from_urdf(&p.display().to_string(), &text)?
-        }
+        Some(p) => Arm::of(&bica_hw::bioloid::Bioloid::from_file(p)?)?,
         None => Arm::embedded(),
     })
 }

@@ -4,8 +4,16 @@
 //! The embedded description is `hw/robot/bioloid-type-a.urdf`; a robot built differently
 //! brings its own URDF ([`Bioloid::from_file`]). Joint angles are the servo's own (0 = the
 //! middle of its range, positive counter-clockwise).
+//!
+//! This is bica's one URDF reader: the motor daemon's limits, the robot's pointing arm and
+//! Kinect mount (`crate::pointing`) and the simulated world's body all take the [`Bioloid`]
+//! read here, and the description it was read from ([`Bioloid::urdf`]).
 
-use crate::dynamixel::ax12;
+use std::sync::Arc;
+
+use glam::{Affine3A, EulerRot, Quat, Vec3};
+
+use crate::units;
 
 /// The joints by servo ID (index = ID - 1), as the URDF names them.
 pub const JOINT_NAMES: [&str; 18] = [
@@ -82,11 +90,31 @@ pub struct Joint {
     pub upper: u16,
 }
 
-/// The robot's joints, by servo ID.
-#[derive(Debug, Clone, PartialEq)]
+/// The robot's joints, by servo ID, and the description they were read from.
+#[derive(Debug, Clone)]
 pub struct Bioloid {
     /// Index = ID - 1.
     pub joints: [Joint; 18],
+    /// What the description was read from, for errors.
+    origin: String,
+    /// The whole description, parsed once.
+    urdf: Arc<urdf_rs::Robot>,
+}
+
+/// Two robots are the same when their servo joints are: the rest of a description is the
+/// world's and the pointing's, which read it themselves.
+impl PartialEq for Bioloid {
+    fn eq(&self, other: &Self) -> bool {
+        self.joints == other.joints
+    }
+}
+
+/// A URDF origin (xyz, then roll-pitch-yaw about fixed x, y, z) as a transform.
+pub fn pose_of(p: &urdf_rs::Pose) -> Affine3A {
+    let [r, pch, y] = p.rpy.0;
+    let q = Quat::from_euler(EulerRot::ZYX, y as f32, pch as f32, r as f32);
+    let [x, yy, z] = p.xyz.0;
+    Affine3A::from_rotation_translation(q, Vec3::new(x as f32, yy as f32, z as f32))
 }
 
 impl Bioloid {
@@ -132,7 +160,7 @@ impl Bioloid {
                 )));
             }
             let (lo, hi) = (j.limit.lower, j.limit.upper);
-            let range = ax12::RANGE_DEG.to_radians() / 2.0;
+            let range = units::RANGE_DEG.to_radians() / 2.0;
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
                 return Err(bad(format!("limits {lo}..{hi} are not a range")));
             }
@@ -143,22 +171,22 @@ impl Bioloid {
                 )));
             }
             let raw = |rad: f64| {
-                ax12::rad_to_position(rad.clamp(-range, range))
+                units::rad_to_position(rad.clamp(-range, range))
                     .expect("clamped to the servo's range")
             };
             // rounded inwards: a clamped goal never lies outside the limit
             let (mut lower, mut upper) = (raw(lo), raw(hi));
-            if ax12::position_to_rad(lower) < lo - 1e-9 {
+            if units::position_to_rad(lower) < lo - 1e-9 {
                 lower += 1;
             }
-            if ax12::position_to_rad(upper) > hi + 1e-9 {
+            if units::position_to_rad(upper) > hi + 1e-9 {
                 upper = upper.saturating_sub(1);
             }
             // a range narrower than one raw step (0.29 degrees) holds no position
             if lower > upper {
                 return Err(bad(format!(
                     "limits {lo:.6}..{hi:.6} rad hold no raw position (one step is {:.6} rad)",
-                    ax12::RANGE_DEG.to_radians() / f64::from(ax12::MAX_POSITION)
+                    units::RANGE_DEG.to_radians() / f64::from(units::MAX_POSITION)
                 )));
             }
             joints.push(Joint {
@@ -171,7 +199,21 @@ impl Bioloid {
             });
         }
         let joints: [Joint; 18] = joints.try_into().expect("one per name");
-        Ok(Self { joints })
+        Ok(Self {
+            joints,
+            origin: path.to_owned(),
+            urdf: Arc::new(robot),
+        })
+    }
+
+    /// The description, as parsed.
+    pub fn urdf(&self) -> &urdf_rs::Robot {
+        &self.urdf
+    }
+
+    /// What the description was read from (a path, or "embedded ..."), for errors.
+    pub fn origin(&self) -> &str {
+        &self.origin
     }
 
     /// The joint of servo `id`.
@@ -221,11 +263,11 @@ mod tests {
             assert_eq!(usize::from(j.id), i + 1);
             assert!(j.lower < j.upper && j.upper <= 1023, "{j:?}");
             assert!(
-                ax12::position_to_rad(j.lower) >= j.lower_rad - 1e-9,
+                units::position_to_rad(j.lower) >= j.lower_rad - 1e-9,
                 "{j:?}"
             );
             assert!(
-                ax12::position_to_rad(j.upper) <= j.upper_rad + 1e-9,
+                units::position_to_rad(j.upper) <= j.upper_rad + 1e-9,
                 "{j:?}"
             );
         }

@@ -14,3 +14,4 @@ pub mod camera;
 pub mod dynamixel;
 pub mod kinect;
 pub mod pointing;
+pub mod units;

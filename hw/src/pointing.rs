@@ -23,10 +23,11 @@
 //! of another format or version or one whose network does not fit together. A trained default
 //! is embedded (`hw/robot/pointing.toml`). Computing a posture allocates nothing.
 
-use glam::{Affine3A, EulerRot, Quat, Vec3};
+use glam::{Affine3A, Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
-use crate::bioloid::{Bioloid, EMBEDDED_URDF};
+use crate::bioloid::{Bioloid, DescriptionError};
+use crate::units;
 
 /// The servo IDs of the right arm's shoulder pitch, shoulder roll and elbow.
 pub const RIGHT_ARM: [u8; 3] = [1, 3, 5];
@@ -42,10 +43,6 @@ const CHAIN: [(&str, &str); 3] = [
 const HAND_BOX: &str = "fingers";
 /// The elbow's servo angle while pointing: straight.
 pub const ELBOW_STRAIGHT_RAD: f32 = 0.0;
-/// Radians per raw step: 300 degrees over 0-1023.
-const RAD_PER_STEP: f64 = 300.0 * std::f64::consts::PI / 180.0 / 1023.0;
-/// The raw position of servo angle 0.
-const CENTRE: f64 = 511.5;
 
 /// Neurons in the network's hidden layer (the thesis's 10).
 pub const HIDDEN: usize = 10;
@@ -63,6 +60,10 @@ pub const EMBEDDED: &str = include_str!("../robot/pointing.toml");
 /// Why an arm description or a models file was refused, or a target cannot be pointed at.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PointingError {
+    /// The robot description is not one bica can read (the reader's own message, which names
+    /// the file).
+    #[error("{0}")]
+    Unreadable(String),
     /// The robot description lacks what the arm needs.
     #[error("robot description {path}: {why}")]
     Description {
@@ -179,20 +180,31 @@ pub struct KinectMount {
 /// The collision box on the torso that is the Kinect.
 const KINECT_BOX: &str = "kinect";
 
+impl From<DescriptionError> for PointingError {
+    fn from(e: DescriptionError) -> Self {
+        PointingError::Unreadable(e.to_string())
+    }
+}
+
+/// The robot's description, and how to say what it lacks.
+fn described(model: &Bioloid) -> (&urdf_rs::Robot, impl Fn(String) -> PointingError + '_) {
+    let bad = |why: String| PointingError::Description {
+        path: model.origin().to_owned(),
+        why,
+    };
+    (model.urdf(), bad)
+}
+
 impl KinectMount {
     /// The embedded description's mount.
     pub fn embedded() -> Self {
-        Self::from_urdf("embedded bioloid-type-a.urdf", EMBEDDED_URDF)
+        Self::of(&Bioloid::embedded())
             .expect("the embedded description is tested to hold the Kinect")
     }
 
-    /// The mount of a URDF's `kinect` box on its `torso`; `path` names it in errors.
-    pub fn from_urdf(path: &str, text: &str) -> Result<Self, PointingError> {
-        let bad = |why: String| PointingError::Description {
-            path: path.to_owned(),
-            why,
-        };
-        let robot = urdf_rs::read_from_string(text).map_err(|e| bad(e.to_string()))?;
+    /// The mount of the robot's `kinect` box on its `torso`.
+    pub fn of(model: &Bioloid) -> Result<Self, PointingError> {
+        let (robot, bad) = described(model);
         let torso = robot
             .links
             .iter()
@@ -233,27 +245,15 @@ impl KinectMount {
     }
 }
 
-fn pose_of(p: &urdf_rs::Pose) -> Affine3A {
-    let [r, pch, y] = p.rpy.0;
-    let q = Quat::from_euler(EulerRot::ZYX, y as f32, pch as f32, r as f32);
-    let [x, yy, z] = p.xyz.0;
-    Affine3A::from_rotation_translation(q, Vec3::new(x as f32, yy as f32, z as f32))
-}
-
 impl Arm {
     /// The embedded description's arm.
     pub fn embedded() -> Self {
-        Self::from_urdf("embedded bioloid-type-a.urdf", EMBEDDED_URDF)
-            .expect("the embedded description is tested to hold the arm")
+        Self::of(&Bioloid::embedded()).expect("the embedded description is tested to hold the arm")
     }
 
-    /// The right arm of a URDF; `path` names it in errors.
-    pub fn from_urdf(path: &str, text: &str) -> Result<Self, PointingError> {
-        let bad = |why: String| PointingError::Description {
-            path: path.to_owned(),
-            why,
-        };
-        let robot = urdf_rs::read_from_string(text).map_err(|e| bad(e.to_string()))?;
+    /// The robot's right arm.
+    pub fn of(model: &Bioloid) -> Result<Self, PointingError> {
+        let (robot, bad) = described(model);
         let mut joints = [ArmJoint {
             origin: Affine3A::IDENTITY,
             axis: Vec3::X,
@@ -276,7 +276,7 @@ impl Arm {
                 .try_normalize()
                 .ok_or_else(|| bad(format!("joint {joint} has no axis")))?;
             joints[k] = ArmJoint {
-                origin: pose_of(&j.origin),
+                origin: crate::bioloid::pose_of(&j.origin),
                 axis,
             };
             parent = (*link).to_string();
@@ -323,8 +323,8 @@ impl Arm {
         let ids = if right { RIGHT_ARM } else { LEFT_ARM };
         let angle = |id: u8| {
             let p = f64::from(raw.get(usize::from(id) - 1).copied().unwrap_or(512));
-            let p = if right { p } else { 1023.0 - p };
-            ((p - CENTRE) * RAD_PER_STEP) as f32
+            let p = if right { p } else { units::mirrored_units(p) };
+            units::units_to_rad(p) as f32
         };
         let r = self.ray(ids.map(angle));
         if right {
@@ -567,14 +567,14 @@ impl PointingModels {
         }
         let [pitch, roll] = self.right_angles(p);
         let raw = |rad: f32| {
-            let v = (f64::from(rad) / RAD_PER_STEP + CENTRE).round();
-            v.clamp(0.0, 1023.0) as u16
+            let v = units::rad_to_units(f64::from(rad)).round();
+            v.clamp(0.0, f64::from(units::MAX_POSITION)) as u16
         };
         let mut goals = [raw(pitch), raw(roll), raw(ELBOW_STRAIGHT_RAD)];
         let ids = if right { RIGHT_ARM } else { LEFT_ARM };
         for (g, &id) in goals.iter_mut().zip(&ids) {
             if !right {
-                *g = 1023 - *g;
+                *g = units::mirrored(*g);
             }
             *g = robot.clamp(id, *g).0;
         }
@@ -585,6 +585,7 @@ impl PointingModels {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bioloid::EMBEDDED_URDF;
 
     fn close(a: Vec3, b: Vec3, tol: f32) -> bool {
         (a - b).length() < tol
@@ -608,7 +609,7 @@ mod tests {
         assert_eq!(m.to_torso(Vec3::Z, f32::NAN), m.to_torso(Vec3::Z, 0.0));
         // a description without the box is refused by name
         let text = EMBEDDED_URDF.replace("<collision name=\"kinect\">", "<collision name=\"cam\">");
-        let err = KinectMount::from_urdf("x.urdf", &text)
+        let err = KinectMount::of(&Bioloid::from_urdf("x.urdf", &text).unwrap())
             .unwrap_err()
             .to_string();
         assert!(err.contains("x.urdf") && err.contains("kinect"), "{err}");

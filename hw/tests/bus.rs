@@ -2,6 +2,7 @@
 //! reads and writes in units, refusals, and survival of corrupted, missing and echoed replies
 //! and of an unplugged adapter, each counted.
 
+use bica_hw::units;
 use std::time::{Duration, Instant};
 
 use bica_hw::dynamixel::ax12::{self, registers as r};
@@ -46,13 +47,13 @@ fn registers_read_and_write_in_their_units_and_bad_values_never_leave() {
     let mut bus = connect(&v);
     let (model, _) = bus.read_register(5, r::MODEL_NUMBER).unwrap();
     assert_eq!(model, ax12::MODEL_NUMBER);
-    let goal = ax12::rad_to_position(0.5).unwrap();
+    let goal = units::rad_to_position(0.5).unwrap();
     bus.write_register(5, r::GOAL_POSITION, goal).unwrap();
     let until = Instant::now() + Duration::from_secs(5);
     loop {
         let (pos, _) = bus.read_register(5, r::PRESENT_POSITION).unwrap();
         if pos == goal {
-            assert!((ax12::position_to_rad(pos) - 0.5).abs() < 0.003);
+            assert!((units::position_to_rad(pos) - 0.5).abs() < 0.003);
             break;
         }
         assert!(

@@ -1,24 +1,14 @@
 //! The AX-12A's control table and its units (AX-12A e-manual).
 //!
 //! 50 bytes: an EEPROM part (addresses 0-23, kept through power cycles) and a RAM part (24-49).
-//! Two-byte values are little-endian. Positions run 0-1023 over 300 degrees; speeds and loads
-//! carry their direction in bit 10 (set = clockwise). Here angles are radians from the middle of
-//! the range, positive counter-clockwise (the direction positions grow).
+//! Two-byte values are little-endian. What the values mean in radians, rad/s and fractions of
+//! the torque is [`crate::units`].
 
 /// Bytes in the control table.
 pub const TABLE_SIZE: usize = 50;
 
 /// The model number an AX-12A reports at address 0.
 pub const MODEL_NUMBER: u16 = 12;
-
-/// The highest raw position.
-pub const MAX_POSITION: u16 = 1023;
-
-/// The angle the positions span, in degrees.
-pub const RANGE_DEG: f64 = 300.0;
-
-/// Revolutions per minute per unit of moving speed.
-pub const RPM_PER_UNIT: f64 = 0.111;
 
 /// Where a register lives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -233,64 +223,6 @@ pub fn return_delay_us(value: u8) -> u32 {
     2 * u32::from(value)
 }
 
-/// A raw position as an angle in radians from the middle of the range (positive
-/// counter-clockwise): 0 and 1023 are -150 and +150 degrees.
-pub fn position_to_rad(raw: u16) -> f64 {
-    let deg =
-        f64::from(raw.min(MAX_POSITION)) * RANGE_DEG / f64::from(MAX_POSITION) - RANGE_DEG / 2.0;
-    deg.to_radians()
-}
-
-/// The raw position nearest to `rad`, or `None` outside +-150 degrees (or not a number).
-pub fn rad_to_position(rad: f64) -> Option<u16> {
-    // a rounding error's worth past either end still counts as the end
-    let deg = rad.to_degrees() + RANGE_DEG / 2.0;
-    if !(-1e-9..=RANGE_DEG + 1e-9).contains(&deg) {
-        return None;
-    }
-    Some((deg.clamp(0.0, RANGE_DEG) * f64::from(MAX_POSITION) / RANGE_DEG).round() as u16)
-}
-
-/// A moving-speed value in rad/s (0 stands for "as fast as it goes", returned as 0).
-pub fn speed_to_rad_s(raw: u16) -> f64 {
-    f64::from(raw & 0x3FF) * RPM_PER_UNIT * std::f64::consts::TAU / 60.0
-}
-
-/// The moving-speed value nearest to `rad_s` (at least 1: 0 would mean "no limit"), or `None`
-/// when it is negative, not a number, or beyond the top of the scale (1023 units, 11.9 rad/s).
-pub fn rad_s_to_speed(rad_s: f64) -> Option<u16> {
-    let units = rad_s * 60.0 / (RPM_PER_UNIT * std::f64::consts::TAU);
-    if !(0.0..=1023.5).contains(&units) {
-        return None;
-    }
-    Some((units.round() as u16).clamp(1, 1023))
-}
-
-/// A present speed in rad/s, positive counter-clockwise (bit 10 set = clockwise).
-pub fn present_speed_to_rad_s(raw: u16) -> f64 {
-    let magnitude = speed_to_rad_s(raw);
-    if raw & 0x400 != 0 {
-        -magnitude
-    } else {
-        magnitude
-    }
-}
-
-/// A present load as a fraction of the maximum torque, positive counter-clockwise.
-pub fn load_to_fraction(raw: u16) -> f64 {
-    let magnitude = f64::from(raw & 0x3FF) / 1023.0;
-    if raw & 0x400 != 0 {
-        -magnitude
-    } else {
-        magnitude
-    }
-}
-
-/// A voltage register's value in volts (0.1 V units).
-pub fn volts(raw: u8) -> f64 {
-    f64::from(raw) / 10.0
-}
-
 #[cfg(test)]
 mod tests {
     use super::registers::{
@@ -345,46 +277,5 @@ mod tests {
         assert_eq!(code_of_baud(1_500_000), None);
         assert_eq!(code_of_baud(700_000), None);
         assert_eq!(return_delay_us(250), 500);
-    }
-
-    #[test]
-    fn units_convert_at_hand_computed_values() {
-        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
-        assert!(close(position_to_rad(0), -150f64.to_radians()));
-        assert!(close(position_to_rad(1023), 150f64.to_radians()));
-        // 512 is half a step past the middle: 300 / 1023 / 2 degrees
-        assert!(close(
-            position_to_rad(512),
-            (150.0f64 / 1023.0).to_radians()
-        ));
-        assert_eq!(rad_to_position(0.0), Some(512), "511.5 rounds up");
-        assert_eq!(rad_to_position(150f64.to_radians()), Some(1023));
-        assert_eq!(rad_to_position(-150f64.to_radians()), Some(0));
-        assert_eq!(rad_to_position(2.7), None, "beyond 150 degrees");
-        assert_eq!(rad_to_position(f64::NAN), None);
-        for raw in [0, 1, 300, 511, 512, 1022, 1023] {
-            assert_eq!(rad_to_position(position_to_rad(raw)), Some(raw));
-        }
-        // 1023 units of 0.111 rpm = 113.553 rpm = 11.891 rad/s
-        assert!(close(
-            speed_to_rad_s(1023),
-            113.553 * std::f64::consts::TAU / 60.0
-        ));
-        assert_eq!(rad_s_to_speed(speed_to_rad_s(300)), Some(300));
-        assert_eq!(
-            rad_s_to_speed(0.0),
-            Some(1),
-            "never 0, which means no limit"
-        );
-        assert_eq!(rad_s_to_speed(-1.0), None);
-        assert_eq!(rad_s_to_speed(20.0), None);
-        // direction in bit 10: clockwise is negative
-        assert!(close(
-            present_speed_to_rad_s(0x400 | 100),
-            -speed_to_rad_s(100)
-        ));
-        assert!(close(load_to_fraction(1023), 1.0));
-        assert!(close(load_to_fraction(0x400 | 512), -512.0 / 1023.0));
-        assert!(close(volts(120), 12.0));
     }
 }

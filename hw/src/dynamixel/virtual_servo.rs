@@ -29,9 +29,10 @@
 //!   `tau * ln(65 / 29.5)` = 190 s), when the overheating alarm shuts its torque off; at half the
 //!   stall torque it settles at 51 C; at rest it cools back to ambient.
 
-use super::ax12::{self, Memory, Register, TABLE_SIZE, registers as r};
+use super::ax12::{Memory, Register, TABLE_SIZE, registers as r};
 use super::drive::{JointSense, MotorCommand};
 use super::protocol::{BROADCAST, Decoded, ErrorBits, Instruction, MAX_ID, Packet, Received};
+use crate::units;
 
 /// The AX-12A's top speed without load at 12 V (datasheet: 59 rpm), in position units per
 /// second (1023 units per 300 degrees).
@@ -273,7 +274,7 @@ impl VirtualServo {
     fn speed_limit(&self) -> f64 {
         match self.get(r::MOVING_SPEED) {
             0 => TOP_SPEED_UNITS_S,
-            v => (ax12::speed_to_rad_s(v).to_degrees() * 1023.0 / 300.0).min(TOP_SPEED_UNITS_S),
+            v => (units::speed_to_rad_s(v).to_degrees() * 1023.0 / 300.0).min(TOP_SPEED_UNITS_S),
         }
     }
 
@@ -479,7 +480,7 @@ impl VirtualServo {
 /// bit 10 set when clockwise (decreasing positions).
 fn speed_register(velocity_units_s: f64) -> u16 {
     let rpm = velocity_units_s.abs() * 300.0 / 1023.0 / 360.0 * 60.0;
-    let units = ((rpm / ax12::RPM_PER_UNIT).round() as u16).min(1023);
+    let units = ((rpm / units::RPM_PER_UNIT).round() as u16).min(1023);
     let dir = if velocity_units_s < 0.0 && units > 0 {
         0x400
     } else {
@@ -815,7 +816,7 @@ mod tests {
             "no such servo"
         );
         let model = send(&mut c, Packet::read(1, 0, 2).unwrap()).unwrap();
-        assert_eq!(word(&model), ax12::MODEL_NUMBER);
+        assert_eq!(word(&model), super::super::ax12::MODEL_NUMBER);
         let pos = send(&mut c, Packet::read(1, 36, 2).unwrap()).unwrap();
         assert_eq!(word(&pos), 512);
         // read past the table's end: range error
@@ -1071,7 +1072,7 @@ mod tests {
         assert_eq!(s.get(r::PRESENT_SPEED) & 0x400, 0x400);
         assert!((i32::from(s.get(r::PRESENT_SPEED) & 0x3FF) - 100).abs() <= 1);
         assert_eq!(s.get(r::PRESENT_LOAD) & 0x400, 0x400);
-        assert!(ax12::load_to_fraction(s.get(r::PRESENT_LOAD)) < -0.49);
+        assert!(units::load_to_fraction(s.get(r::PRESENT_LOAD)) < -0.49);
         // the load is of the torque limit: the same 0.75 N*m at a limit of half is full load
         s.write(r::TORQUE_LIMIT.address, &512u16.to_le_bytes());
         s.sense(&sensed(500.0, 0.0, 0.75), 0.01);

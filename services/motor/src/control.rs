@@ -39,11 +39,11 @@
 //! `ServoStates` frame says which `GestureRequest` started last and which one is over, so the
 //! scenario manager knows when its demonstration has been shown.
 
+use bica_hw::units;
 use std::path::Path;
 use std::sync::Arc;
 
 use bica_hw::bioloid::Bioloid;
-use bica_hw::dynamixel::ax12;
 use bica_hw::dynamixel::protocol::ErrorBits;
 use bica_hw::pointing::{PointingModels, Posture};
 use bica_shm_types::servo::SERVO_COUNT;
@@ -75,8 +75,6 @@ pub const POINT_SPEED_RAD_S: f64 = 1.5;
 pub const POINT_MOVE_MIN_S: f64 = 0.6;
 /// [`Outputs::playing`] while the robot points.
 pub const POINTING: u8 = Gesture::ALL.len() as u8 + 1;
-/// Radians per raw step.
-const RAD_PER_STEP: f64 = 300.0 * std::f64::consts::PI / 180.0 / 1023.0;
 
 /// Why the control cannot be set up.
 #[derive(Debug, thiserror::Error)]
@@ -491,7 +489,8 @@ impl Control {
             .map(|(a, b)| a.abs_diff(*b))
             .max()
             .unwrap_or(0);
-        let move_s = (f64::from(step) * RAD_PER_STEP / POINT_SPEED_RAD_S).max(POINT_MOVE_MIN_S);
+        let move_s =
+            (f64::from(step) * units::RAD_PER_UNIT / POINT_SPEED_RAD_S).max(POINT_MOVE_MIN_S);
         for (k, &i) in idx.iter().enumerate() {
             self.gesture_from[i] = from[k];
         }
@@ -660,8 +659,8 @@ impl Control {
             // the step to this goal over one period, as a moving speed (0.111 rpm units); at
             // least the hold speed, so a servo pushed off its goal returns gently
             let step = f64::from(self.goal[i].abs_diff(self.last_goal[i]));
-            let rad_s = step * (300f64 / 1023.0).to_radians() / self.dt_s;
-            *sp = ax12::rad_s_to_speed(rad_s.min(11.0))
+            let rad_s = step * units::RAD_PER_UNIT / self.dt_s;
+            *sp = units::rad_s_to_speed(rad_s.min(11.0))
                 .unwrap_or(1023)
                 .max(HOLD_SPEED);
         }

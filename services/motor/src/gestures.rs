@@ -16,7 +16,7 @@
 //! no neck servo: "head shake" turns the upper body on the hip-yaw joints, "look to ground"
 //! bends at the hips.
 
-use bica_hw::dynamixel::ax12;
+use bica_hw::units;
 use bica_shm_types::task;
 
 use crate::mtn::{MotionFile, Page, SLOTS, Step};
@@ -147,7 +147,7 @@ const ANKLE_PITCH: usize = 7;
 
 /// The raw position of a servo angle in degrees (the file's convention: 0 = 511.5).
 fn raw(deg: f64) -> u16 {
-    ax12::rad_to_position(deg.clamp(-150.0, 150.0).to_radians()).unwrap_or(512)
+    units::rad_to_position(deg.clamp(-150.0, 150.0).to_radians()).unwrap_or(512)
 }
 
 /// The stance with the right side's `set` joints at their angles, mirrored onto the left.
@@ -156,7 +156,7 @@ fn pose(set: &[(usize, f64)]) -> Pose {
     for &(j, deg) in set {
         let r = raw(deg);
         p[2 * j] = r;
-        p[2 * j + 1] = 1023 - r;
+        p[2 * j + 1] = units::mirrored(r);
     }
     p
 }
@@ -174,7 +174,7 @@ fn right_only(set: &[(usize, f64)]) -> Pose {
 /// sides is the same change of position (mirror-mounted servos, a turn about the vertical).
 fn twist(deg: f64) -> Pose {
     let mut p = STANCE;
-    let d = (deg * 1023.0 / 300.0).round() as i32;
+    let d = (deg.to_radians() / units::RAD_PER_UNIT).round() as i32;
     for i in [2 * HIP_YAW, 2 * HIP_YAW + 1] {
         p[i] = (i32::from(p[i]) + d).clamp(0, 1023) as u16;
     }

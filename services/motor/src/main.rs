@@ -288,14 +288,8 @@ fn main() -> ExitCode {
                 Some(p) => Bioloid::from_file(p)?,
                 None => Bioloid::embedded(),
             };
-            let arm = match &options.urdf {
-                Some(p) => {
-                    let text = std::fs::read_to_string(p)
-                        .with_context(|| format!("reading {}", p.display()))?;
-                    Arm::from_urdf(&p.display().to_string(), &text)?
-                }
-                None => Arm::embedded(),
-            };
+            // the arm from the same description, read once
+            let arm = Arm::of(&robot)?;
             let pointing = match &options.pointing {
                 Some(p) => {
                     let text = std::fs::read_to_string(p)

@@ -21,7 +21,7 @@
 use bica_hw::dynamixel::drive::MotorCommand;
 use bica_hw::dynamixel::virtual_servo::TOP_SPEED_UNITS_S;
 
-use super::description::RAD_PER_UNIT;
+use bica_hw::units::{RAD_PER_UNIT, units_to_rad};
 
 /// Stall torque at 12 V, N m.
 pub const STALL_TORQUE_NM: f64 = 1.5;
@@ -67,7 +67,7 @@ impl Actuator {
 
     /// The drive for one step of `dt_s`, the joint at `units` turning at `units_s`.
     pub fn drive(&mut self, cmd: &MotorCommand, units: f64, units_s: f64, dt_s: f64) -> MotorDrive {
-        let to_rad = |u: f64| (u - 511.5) * RAD_PER_UNIT;
+        let to_rad = units_to_rad;
         if !cmd.torque_on || !cmd.goal.is_finite() {
             // the profile restarts from where the joint is when the torque comes back
             self.setpoint = units;

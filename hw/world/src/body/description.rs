@@ -8,9 +8,9 @@
 
 use super::BodyError;
 use crate::geometry::Shape;
-use bica_hw::bioloid::{Bioloid, EMBEDDED_URDF, JOINT_NAMES};
-use bica_hw::dynamixel::ax12;
-use glam::{Affine3A, EulerRot, Mat3, Quat, Vec3};
+use bica_hw::bioloid::{Bioloid, EMBEDDED_URDF, JOINT_NAMES, pose_of};
+use bica_hw::units;
+use glam::{Affine3A, Mat3, Quat, Vec3};
 
 /// One collision shape of a link (also what is drawn).
 #[derive(Debug, Clone, PartialEq)]
@@ -67,33 +67,18 @@ pub struct Joint {
 impl Joint {
     /// The joint angle (radians) of a servo position (raw units, fractional allowed).
     pub fn angle_of(&self, units: f64) -> f64 {
-        f64::from(self.sign) * units_to_rad(units)
+        f64::from(self.sign) * units::units_to_rad(units)
     }
 
     /// The servo position (raw units) of a joint angle.
     pub fn units_of(&self, angle_rad: f64) -> f64 {
-        rad_to_units(angle_rad * f64::from(self.sign))
+        units::rad_to_units(angle_rad * f64::from(self.sign))
     }
 
     /// The child's frame relative to the parent's at joint angle `q`.
     pub fn transform(&self, q: f32) -> Affine3A {
         self.origin * Affine3A::from_quat(Quat::from_axis_angle(self.axis, q))
     }
-}
-
-/// Radians per raw unit: 300 degrees over 0-1023.
-pub const RAD_PER_UNIT: f64 = ax12::RANGE_DEG * std::f64::consts::PI / 180.0 / 1023.0;
-/// The raw position of servo angle 0.
-pub const CENTRE_UNITS: f64 = 511.5;
-
-/// Servo angle (radians) from a raw position.
-pub fn units_to_rad(units: f64) -> f64 {
-    (units - CENTRE_UNITS) * RAD_PER_UNIT
-}
-
-/// Raw position from a servo angle (radians).
-pub fn rad_to_units(rad: f64) -> f64 {
-    rad / RAD_PER_UNIT + CENTRE_UNITS
 }
 
 /// The Bioloid as the simulator needs it.
@@ -109,13 +94,6 @@ pub struct RobotDescription {
     pub tree_order: [usize; 18],
 }
 
-fn pose_of(p: &urdf_rs::Pose) -> Affine3A {
-    let [r, pch, y] = p.rpy.0;
-    let q = Quat::from_euler(EulerRot::ZYX, y as f32, pch as f32, r as f32);
-    let [x, yy, z] = p.xyz.0;
-    Affine3A::from_rotation_translation(q, Vec3::new(x as f32, yy as f32, z as f32))
-}
-
 impl RobotDescription {
     /// The repository's own description (`hw/robot/bioloid-type-a.urdf`, embedded).
     pub fn embedded() -> Result<Self, BodyError> {
@@ -124,13 +102,14 @@ impl RobotDescription {
 
     /// A description from URDF text; `path_for_errors` names it in errors.
     pub fn from_urdf(path_for_errors: &str, text: &str) -> Result<Self, BodyError> {
-        let path = path_for_errors;
-        // the servo joints and their limits, read as the motor daemon reads them
-        let limits = Bioloid::from_urdf(path, text)?;
-        let robot = urdf_rs::read_from_string(text).map_err(|e| BodyError::Urdf {
-            path: path.to_owned(),
-            why: e.to_string(),
-        })?;
+        Self::of(&Bioloid::from_urdf(path_for_errors, text)?)
+    }
+
+    /// The simulator's view of the robot: its servo joints and their limits as the motor daemon
+    /// reads them, its links' masses, inertias and shapes from the same description.
+    pub fn of(limits: &Bioloid) -> Result<Self, BodyError> {
+        let path = limits.origin();
+        let robot = limits.urdf();
         let link_err = |link: &str, why: String| BodyError::Link {
             path: path.to_owned(),
             link: link.to_owned(),

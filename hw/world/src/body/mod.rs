@@ -18,14 +18,6 @@ pub enum BodyError {
     /// The servo joints or their limits (bica-hw's reading of the same file).
     #[error(transparent)]
     Joints(#[from] bica_hw::bioloid::DescriptionError),
-    /// The file is not a URDF.
-    #[error("robot description {path}: not a URDF: {why}")]
-    Urdf {
-        /// The file.
-        path: String,
-        /// What the parser said.
-        why: String,
-    },
     /// A link cannot be simulated.
     #[error("robot description {path}: link {link}: {why}")]
     Link {

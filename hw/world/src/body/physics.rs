@@ -13,8 +13,9 @@ use rapier3d::prelude::*;
 
 use super::BodyError;
 use super::actuator::Actuator;
-use super::description::{RobotDescription, units_to_rad};
+use super::description::RobotDescription;
 use crate::geometry::{Label, Primitive, Shape};
+use bica_hw::units::{self, units_to_rad};
 
 /// Where and how the robot starts.
 #[derive(Debug, Clone, PartialEq)]
@@ -276,7 +277,7 @@ impl Body {
         let mut handles = Vec::with_capacity(18);
         let mut frame1 = [Quat::IDENTITY; 18];
         let mut frame2 = [Quat::IDENTITY; 18];
-        let range = bica_hw::dynamixel::ax12::RANGE_DEG.to_radians() as f32 / 2.0;
+        let range = bica_hw::units::RANGE_DEG.to_radians() as f32 / 2.0;
         for (k, j) in desc.joints.iter().enumerate() {
             let align = Quat::from_rotation_arc(Vec3::X, j.axis);
             let (_, origin_rot, origin_t) = j.origin.to_scale_rotation_translation();
@@ -356,7 +357,7 @@ impl Body {
     fn units(&self, k: usize) -> (f64, f64) {
         let (q, w) = self.joint_state(k);
         let j = &self.desc.joints[k];
-        (j.units_of(q), w / super::description::RAD_PER_UNIT)
+        (j.units_of(q), w / units::RAD_PER_UNIT)
     }
 
     /// One fixed physics step: servo commands (index = ID - 1) in, joint senses out. No

@@ -3,7 +3,7 @@
 //! linear scaling"): 1024 steps over 300 degrees, 0 at the middle of the range (raw 511.5 lies
 //! half a step past it), positive counter-clockwise, as the robot description counts them.
 
-use bica_hw::dynamixel::ax12;
+use bica_hw::units;
 use bica_shm_types::servo::{SERVO_COUNT, ServoStates};
 
 /// The robot's joint angles, radians, by servo ID (index = ID - 1); `None` for a servo that did
@@ -19,8 +19,8 @@ pub fn joint_angles(states: &ServoStates) -> JointAngles {
         .zip(&states.responded)
     {
         // a position beyond 10 bits is a damaged read, not an angle
-        if answered == 1 && raw <= ax12::MAX_POSITION {
-            *o = Some(ax12::position_to_rad(raw) as f32);
+        if answered == 1 && raw <= units::MAX_POSITION {
+            *o = Some(units::position_to_rad(raw) as f32);
         }
     }
     out
