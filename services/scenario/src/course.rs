@@ -7,8 +7,10 @@
 //! 1. a record the writer had no room for is offered again;
 //! 2. a finished trial waiting for the limbic system's reaction takes it: the state after the
 //!    event its answer made and the basal ganglia's choice that followed ([`REACTION_WAIT_MS`]
-//!    at most; then it is recorded without one, and counted);
-//! 3. the trial goes to the writer;
+//!    at most; then it is recorded without one, and counted). The event is watched for from
+//!    the request on, and the reaction whether or not the writer has room, so a slow disk
+//!    delays a record but never costs it its reaction;
+//! 3. the trial goes to the writer, once it has room;
 //! 4. the [`Runner`] moves on: a demonstration is asked for, a request made, an answer scored,
 //!    each with the robot's words.
 //!
@@ -119,6 +121,9 @@ struct Reaction {
     events_before: u64,
     /// ... and the tick of the first state past it (the answer's event).
     event_tick: Option<u64>,
+    /// The reaction once complete (`Some(None)`: waited too long), kept until the writer has
+    /// room: how long the writer takes is no part of the wait for the limbic system.
+    done: Option<Option<LimbicRecord>>,
 }
 
 impl Reaction {
@@ -186,6 +191,10 @@ pub struct Course {
     demo_started: bool,
     /// The request standing: when it was made, and the limbic system's events then.
     asked: Option<(Ask, u64, u64)>,
+    /// The tick of the first limbic state past the standing request's event count: watched
+    /// from the request on, even while the course waits for the writer, so that an answer
+    /// scored late is still paired with the event it made.
+    asked_event_tick: Option<u64>,
     reaction: Option<Reaction>,
     /// A record the writer had no room for.
     outbox: Option<Record>,
@@ -211,6 +220,7 @@ impl Course {
             robot_busy: false,
             demo_started: false,
             asked: None,
+            asked_event_tick: None,
             reaction: None,
             outbox: None,
             score: Score {
@@ -268,16 +278,26 @@ impl Course {
 
     /// One tick at `now_ns`.
     pub fn tick<O: Outputs>(&mut self, now_ns: u64, out: &mut O) -> Result<(), O::Error> {
+        if let (Some((_, _, before)), Some(l)) = (self.asked.as_mut(), self.limbic.as_ref()) {
+            if l.events < *before {
+                // the limbic daemon restarted: its count starts again
+                *before = 0;
+            }
+            if self.asked_event_tick.is_none() && l.events > *before {
+                self.asked_event_tick = Some(l.tick);
+            }
+        }
         if let Some(r) = self.outbox.take() {
             self.record(r, out);
         }
-        // a trial waits for its reaction only while the writer has room for it
-        if self.outbox.is_none()
-            && let Some(mut re) = self.reaction.take()
-        {
-            match re.poll(now_ns, self.limbic.as_ref(), self.action_tick) {
-                None => self.reaction = Some(re),
-                Some(limbic) => {
+        // the reaction is watched for whether or not the writer has room; the trial is handed
+        // over once it is complete and the writer has room
+        if let Some(mut re) = self.reaction.take() {
+            if re.done.is_none() {
+                re.done = re.poll(now_ns, self.limbic.as_ref(), self.action_tick);
+            }
+            match re.done {
+                Some(limbic) if self.outbox.is_none() => {
                     self.score.without_limbic += u32::from(limbic.is_none());
                     let record = TrialRecord {
                         limbic,
@@ -287,6 +307,7 @@ impl Course {
                     self.score.last_trial = Some(record);
                     self.record(Record::Trial(record), out);
                 }
+                _ => self.reaction = Some(re),
             }
         }
         if self.reaction.is_none() && self.outbox.is_none() {
@@ -345,6 +366,7 @@ impl Course {
                 }
                 let events = self.limbic.map_or(0, |l| l.events);
                 self.asked = Some((ask, now, events));
+                self.asked_event_tick = None;
                 self.record(
                     Record::Asked {
                         session: self.session,
@@ -355,9 +377,11 @@ impl Course {
                 out.request(&ask, now)?;
             }
             Step::Scored { ask, scored, .. } => {
-                let (requested_ns, events_before) = match self.asked.take() {
-                    Some((a, at, events)) if a.request == ask.request => (at, events),
-                    _ => (now, self.limbic.map_or(0, |l| l.events)),
+                let (requested_ns, events_before, event_tick) = match self.asked.take() {
+                    Some((a, at, events)) if a.request == ask.request => {
+                        (at, events, self.asked_event_tick.take())
+                    }
+                    _ => (now, self.limbic.map_or(0, |l| l.events), None),
                 };
                 let s = &mut self.score;
                 let said = match scored {
@@ -390,7 +414,8 @@ impl Course {
                     },
                     since_ns: now,
                     events_before,
-                    event_tick: None,
+                    event_tick,
+                    done: None,
                 });
             }
             Step::Refused(_) => out.refused(),
@@ -485,7 +510,8 @@ impl Course {
     }
 
     /// What is left to record when the course stops at `now_ns`: a record the writer had no
-    /// room for, a trial scored and still waiting for its reaction (kept without it), and a
+    /// room for, a trial scored and still waiting for its reaction or for the writer (kept
+    /// with its reaction if that came, without it otherwise), and a
     /// session cut short, closed as abandoned (not left open for a daemon to continue: that
     /// is for a killed one).
     pub fn stop(&mut self, now_ns: u64) -> [Option<Record>; 3] {
@@ -499,7 +525,12 @@ impl Course {
         });
         [
             self.outbox.take(),
-            self.reaction.take().map(|re| Record::Trial(re.record)),
+            self.reaction.take().map(|re| {
+                Record::Trial(TrialRecord {
+                    limbic: re.done.flatten(),
+                    ..re.record
+                })
+            }),
             end,
         ]
     }
@@ -585,5 +616,112 @@ mod tests {
             "{:?}",
             out.records
         );
+    }
+
+    /// Outputs whose writer has no room until `open`, remembering what was shown and asked.
+    #[derive(Default)]
+    struct Slow {
+        open: bool,
+        records: Vec<Record>,
+        shown: Option<u32>,
+        asked: Option<Ask>,
+    }
+
+    impl Outputs for Slow {
+        type Error = std::convert::Infallible;
+        fn say(&mut self, _: Say, _: u32, _: &'static str, _: u64) -> Result<(), Self::Error> {
+            Ok(())
+        }
+        fn demonstrate(&mut self, a: &Ask, _: u64) -> Result<(), Self::Error> {
+            self.shown = Some(a.request);
+            Ok(())
+        }
+        fn request(&mut self, a: &Ask, _: u64) -> Result<(), Self::Error> {
+            self.asked = Some(*a);
+            Ok(())
+        }
+        fn record(&mut self, r: Record) -> Result<(), Record> {
+            if !self.open {
+                return Err(r);
+            }
+            self.records.push(r);
+            Ok(())
+        }
+        fn refused(&mut self) {}
+    }
+
+    /// Found under load: a writer slower than the session (its queue full) made an answered
+    /// trial's reaction time out, and the trial was recorded without it.
+    #[test]
+    fn a_reaction_that_comes_while_the_writer_has_no_room_is_kept() {
+        let plan = Plan::embedded()
+            .over(
+                "test",
+                "gap_ms = 0\n[[games]]\ngame = \"just-imitate\"\ntrials = 1\ntimeout_ms = 10000\n",
+            )
+            .unwrap();
+        let mut c = Course::new(Runner::new(plan, 1, 0), 7, vec![3], [0; 3]);
+        let mut out = Slow::default();
+        let snapshot = LimbicRecord {
+            arousal: 0.7,
+            valence: 0.6,
+            emotion: 1,
+            rew_am: 1.0,
+            performance: 0.5,
+            epi_resp: 0.2,
+            cost_j: 0.1,
+            bg_state: 1,
+            action_set: 2,
+            gesture: 3,
+            rew_bg: 0.4,
+        };
+        let (mut now, mut tick) = (0u64, 0u64);
+        let mut percept: PerceptFrame = bytemuck::Zeroable::zeroed();
+        let mut events = 0;
+        let mut answered_at = None;
+        // the writer stays full for 20 s of session, four times the reaction's wait
+        for _ in 0..3_000 {
+            now += 10 * MS;
+            tick += 10;
+            out.open = now >= 20_000 * MS;
+            if let Some(r) = out.shown.take() {
+                c.see_motor(r, r, false);
+            }
+            if let Some(a) = out.asked.take() {
+                percept.answer = 1;
+                percept.answer_request = a.request;
+                percept.answer_asked = a.gesture.id();
+                percept.answer_gesture = a.gesture.id();
+                percept.response_time_s = 1.0;
+                events = 1;
+                answered_at = Some(tick);
+            }
+            c.see_percept(&percept);
+            c.see_limbic(LimbicView {
+                tick,
+                events,
+                snapshot,
+            });
+            if let Some(at) = answered_at
+                && tick >= at + 100
+            {
+                c.see_action(at + 100);
+            }
+            let Ok(()) = c.tick(now, &mut out);
+            if c.ended() {
+                break;
+            }
+        }
+        assert!(c.ended(), "{:?}", out.records);
+        let trials: Vec<_> = out
+            .records
+            .iter()
+            .filter_map(|r| match r {
+                Record::Trial(t) => Some(*t),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(trials.len(), 1, "{:?}", out.records);
+        assert_eq!(trials[0].limbic, Some(snapshot), "{:?}", trials[0]);
     }
 }

@@ -7,9 +7,6 @@ use bica_shm_types::{KinectFrame, TaskRequest, WorldTruth};
 use bica_world::scene::Scene;
 use bica_world::world::{CameraSide, PhysicsSide, start_positions};
 
-#[global_allocator]
-static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
-
 #[test]
 fn the_camera_frame_allocates_nothing_after_the_start() {
     let capture = measure();

@@ -12,9 +12,6 @@ use bica_world::scene::Scene;
 use bica_world::world::World;
 use glam::{Vec2, Vec3};
 
-#[global_allocator]
-static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
-
 #[test]
 fn the_default_scenes_blocks_are_recognised_without_allocating() {
     let mut pipeline = Pipeline::new(

@@ -15,9 +15,6 @@ use bica_shm_types::task::{Asker, Game, Gesture};
 use bica_shm_types::{KinectFrame, PerceptFrame, TaskRequest, WorldTruth};
 use bica_world::world::World;
 
-#[global_allocator]
-static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
-
 fn tick(k: u64) -> Tick {
     let t = now_ns();
     Tick {

@@ -4,9 +4,6 @@ use bica_hw::camera::RGB;
 use bica_world::render::{Images, Renderer, demo};
 use glam::{Affine3A, Quat};
 
-#[global_allocator]
-static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
-
 #[test]
 fn frames_after_the_first_allocate_nothing() {
     let scene = demo::bench_scene();

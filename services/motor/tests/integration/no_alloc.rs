@@ -10,9 +10,6 @@ use bica_motor::gestures::{self, Gesture};
 use bica_motor::motion::Player;
 use bica_motor::mtn::SLOTS;
 
-#[global_allocator]
-static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
-
 #[test]
 fn starting_playing_and_clamping_gestures_do_not_allocate() {
     let library = Arc::new(gestures::library());

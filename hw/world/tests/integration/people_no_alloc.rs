@@ -9,9 +9,6 @@ use bica_world::people::{Person, Tracker};
 use bica_world::scene::Scene;
 use glam::{Affine3A, Mat3, Vec3};
 
-#[global_allocator]
-static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
-
 #[test]
 fn updating_drawing_and_tracking_people_does_not_allocate() {
     let scene = Scene::from_toml(

@@ -7,9 +7,6 @@ use bica_world::audio::{Microphones, ROOM_NOISE_DEFAULT, WordBank};
 use bytemuck::Zeroable;
 use glam::Vec3;
 
-#[global_allocator]
-static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
-
 #[test]
 fn saying_and_filling_do_not_allocate() {
     let bank = WordBank::embedded().unwrap();
