@@ -296,8 +296,8 @@ pub fn run(
         tracing::warn!("{w}");
     }
 
-    bica_os::fs::create_private_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    bica_os::fs::private_output_dir(&args.out)
+        .with_context(|| format!("--out {}", args.out.display()))?;
     let mut files = Vec::new();
     for (name, h) in [
         ("limbic-without", &without.exec),

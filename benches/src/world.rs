@@ -126,9 +126,14 @@ pub fn run(config_file: Option<&std::path::Path>, args: &WorldArgs) -> anyhow::R
         .context("creating a scratch directory")?;
     let world_config = scratch.path().join("world.toml");
     let mut text = match config_file {
-        Some(p) => {
-            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?
-        }
+        Some(p) => bica_os::fs::read_input_text(
+            p,
+            bica_os::fs::Input {
+                what: "a configuration",
+                max_bytes: 1 * 1024 * 1024,
+            },
+        )
+        .with_context(|| format!("reading {}", p.display()))?,
         None => String::new(),
     };
     text.push_str(&format!(

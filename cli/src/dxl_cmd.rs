@@ -194,8 +194,8 @@ pub fn run_sim(command: SimCommand) -> anyhow::Result<()> {
     );
     let eeprom = eeprom.unwrap_or_else(default_eeprom_path);
     if let Some(dir) = eeprom.parent().filter(|d| !d.as_os_str().is_empty()) {
-        bica_os::fs::create_private_dir_all(dir)
-            .with_context(|| format!("creating {}", dir.display()))?;
+        bica_os::fs::private_output_dir(dir)
+            .with_context(|| format!("--eeprom {}", dir.display()))?;
     }
     let stop = stop_flag()?;
     let bus = VirtualBus::start(VirtualBusConfig {

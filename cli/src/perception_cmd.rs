@@ -471,29 +471,21 @@ fn compare(
     Ok(())
 }
 
-/// Makes the report's directory, private, refusing a symbolic link or a non-directory there.
+/// Makes the report's directory, private (see [`bica_os::fs::private_output_dir`]).
 fn prepare_report_dir(dir: &std::path::Path) -> anyhow::Result<()> {
-    match std::fs::symlink_metadata(dir) {
-        Ok(m) if m.file_type().is_symlink() => {
-            anyhow::bail!(
-                "--report {}: a symbolic link; refusing to write through it",
-                dir.display()
-            )
-        }
-        Ok(m) if !m.is_dir() => anyhow::bail!("--report {}: not a directory", dir.display()),
-        Ok(_) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            bica_os::fs::create_private_dir_all(dir)
-                .with_context(|| format!("creating {}", dir.display()))
-        }
-        Err(e) => Err(e).with_context(|| format!("--report {}", dir.display())),
-    }
+    bica_os::fs::private_output_dir(dir).with_context(|| format!("--report {}", dir.display()))
 }
 
 /// The samples of a dataset file.
 fn read_dataset(path: &std::path::Path) -> anyhow::Result<Vec<Sample>> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading the dataset {}", path.display()))?;
+    let text = bica_os::fs::read_input_text(
+        path,
+        bica_os::fs::Input {
+            what: "a dataset",
+            max_bytes: 1024 * 1024 * 1024,
+        },
+    )
+    .with_context(|| format!("reading the dataset {}", path.display()))?;
     let samples = dataset::from_csv(&path.display().to_string(), &text)?;
     anyhow::ensure!(!samples.is_empty(), "{}: no samples", path.display());
     Ok(samples)

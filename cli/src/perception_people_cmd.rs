@@ -113,8 +113,14 @@ pub struct PeopleArgs {
 pub fn evaluate_people(args: &PeopleArgs) -> anyhow::Result<evaluate::report::Section> {
     let models = match &args.people_models {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
+            let text = bica_os::fs::read_input_text(
+                path,
+                bica_os::fs::Input {
+                    what: "a people models file",
+                    max_bytes: 16 * 1024 * 1024,
+                },
+            )
+            .with_context(|| format!("reading {}", path.display()))?;
             PeopleModels::from_toml(&path.display().to_string(), &text)?
         }
         None => PeopleModels::embedded()?,

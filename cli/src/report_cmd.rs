@@ -83,9 +83,7 @@ pub(crate) fn write_report(
         format!("bica session report: {} sessions", chosen.len())
     };
     let mut text = bica_report::markdown::render(&title, &rows, &tables, &games);
-    bica_os::fs::create_private_dir_all(out)
-        .with_context(|| format!("creating the output directory {}", out.display()))?;
-    crate::world_cmd::check_own_directory(out)?;
+    bica_os::fs::private_output_dir(out).with_context(|| format!("--out {}", out.display()))?;
     let pictures = crate::report_pictures::draw(&rows, out).context("drawing the pictures")?;
     if !pictures.is_empty() {
         text.push_str("\n## The limbic system per event\n\n");

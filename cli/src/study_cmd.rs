@@ -48,9 +48,8 @@ pub fn run(args: &StudyArgs, progress: &(dyn Fn(&str) + Sync)) -> anyhow::Result
     };
     // the settings are checked before anything is created
     let specs = bica_study::study::specs(&settings)?;
-    bica_os::fs::create_private_dir_all(&args.out)
-        .with_context(|| format!("creating the output directory {}", args.out.display()))?;
-    crate::world_cmd::check_own_directory(&args.out)?;
+    bica_os::fs::private_output_dir(&args.out)
+        .with_context(|| format!("--out {}", args.out.display()))?;
     let db = args.out.join("study.db");
     if db.symlink_metadata().is_ok() {
         anyhow::bail!(

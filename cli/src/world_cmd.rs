@@ -87,9 +87,7 @@ fn render(options: Options, at: f64, ask: Option<&str>, out: &Path) -> anyhow::R
         }
     };
     let scene = options.scene()?;
-    bica_os::fs::create_private_dir_all(out)
-        .with_context(|| format!("creating the output directory {}", out.display()))?;
-    check_own_directory(out)?;
+    bica_os::fs::private_output_dir(out).with_context(|| format!("--out {}", out.display()))?;
     let mut world = World::new(scene).context("building the world")?;
     let mut frame: Box<KinectFrame> = bytemuck::zeroed_box();
     let mut truth: Box<WorldTruth> = bytemuck::zeroed_box();
@@ -128,31 +126,6 @@ fn render(options: Options, at: f64, ask: Option<&str>, out: &Path) -> anyhow::R
         } else {
             "upright"
         }
-    );
-    Ok(())
-}
-
-/// The pictures go only into a real directory of the user's own: not through a symbolic link,
-/// not into a directory another user owns or may write.
-pub(crate) fn check_own_directory(dir: &Path) -> anyhow::Result<()> {
-    use std::os::unix::fs::{MetadataExt, PermissionsExt};
-    let m = std::fs::symlink_metadata(dir).with_context(|| format!("reading {}", dir.display()))?;
-    anyhow::ensure!(
-        m.file_type().is_dir(),
-        "--out {}: not a directory (a symbolic link is not followed)",
-        dir.display()
-    );
-    anyhow::ensure!(
-        m.uid() == bica_os::process::effective_uid(),
-        "--out {}: owned by another user (uid {})",
-        dir.display(),
-        m.uid()
-    );
-    anyhow::ensure!(
-        m.permissions().mode() & 0o022 == 0,
-        "--out {}: others may write in it (mode {:o})",
-        dir.display(),
-        m.permissions().mode() & 0o777
     );
     Ok(())
 }

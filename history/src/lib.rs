@@ -308,8 +308,15 @@ impl History {
             path: path.to_owned(),
             error,
         };
+        // the directory is checked before anything is made in it: a directory another user owns
+        // or may write in gets no file of bica's (not even an empty one)
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             bica_os::fs::create_private_dir_all(dir).map_err(file)?;
+            let m = std::fs::metadata(dir).map_err(|error| HistoryError::File {
+                path: dir.to_owned(),
+                error,
+            })?;
+            private(dir, &m, true)?;
         }
         if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
             return Err(HistoryError::Link(path.to_owned()));
@@ -326,13 +333,6 @@ impl History {
             .open(path)
             .map_err(file)?;
         private(path, &f.metadata().map_err(file)?, false)?;
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            let m = std::fs::metadata(dir).map_err(|error| HistoryError::File {
-                path: dir.to_owned(),
-                error,
-            })?;
-            private(dir, &m, true)?;
-        }
         // and SQLite too refuses a link put there since (the database's own name; its WAL
         // and shared-memory files sit beside it in the private directory)
         let flags = OpenFlags::SQLITE_OPEN_READ_WRITE

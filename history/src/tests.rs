@@ -189,6 +189,31 @@ fn a_database_others_may_reach_is_refused_and_left_as_it_is() {
     assert!(matches!(h.asked(99, 1), Err(HistoryError::Missing { .. })));
 }
 
+/// Issue 25's probe: `--history` in another user's directory was refused, but only after an
+/// empty root-owned `history.db` had been made there.
+#[test]
+fn a_directory_of_another_users_gets_no_file() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let theirs = dir.path().join("theirs");
+    std::fs::create_dir(&theirs).unwrap();
+    // writable by others (as another user's own 0777 directory would be to us)
+    std::fs::set_permissions(&theirs, std::fs::Permissions::from_mode(0o777)).unwrap();
+    let e = History::open(&theirs.join("history.db")).err().unwrap();
+    assert!(matches!(e, HistoryError::Exposed { .. }), "{e}");
+    if bica_os::process::effective_uid() == 0 {
+        std::fs::set_permissions(&theirs, std::fs::Permissions::from_mode(0o755)).unwrap();
+        std::os::unix::fs::chown(&theirs, Some(65534), Some(65534)).unwrap();
+        let e = History::open(&theirs.join("history.db")).err().unwrap();
+        assert!(e.to_string().contains("owned by uid 65534"), "{e}");
+    }
+    assert_eq!(
+        std::fs::read_dir(&theirs).unwrap().count(),
+        0,
+        "nothing made there"
+    );
+}
+
 #[test]
 fn a_database_from_a_newer_build_is_refused_and_an_old_one_migrated() {
     let dir = tempfile::tempdir().unwrap();

@@ -126,7 +126,14 @@ impl Bioloid {
 
     /// A description from a URDF file.
     pub fn from_file(path: &std::path::Path) -> Result<Self, DescriptionError> {
-        let text = std::fs::read_to_string(path).map_err(|source| DescriptionError::Read {
+        let text = bica_os::fs::read_input_text(
+            path,
+            bica_os::fs::Input {
+                what: "a robot description",
+                max_bytes: 4 * 1024 * 1024,
+            },
+        )
+        .map_err(|source| DescriptionError::Read {
             path: path.display().to_string(),
             source,
         })?;

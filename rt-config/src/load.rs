@@ -17,7 +17,14 @@ pub fn load_default() -> Result<SystemConfig, ConfigError> {
 /// The embedded default with the file at `path` merged over it, validated.
 pub fn load(path: &Path) -> Result<SystemConfig, ConfigError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+    let text = bica_os::fs::read_input_text(
+        path,
+        bica_os::fs::Input {
+            what: "a configuration",
+            max_bytes: 1 * 1024 * 1024,
+        },
+    )
+    .map_err(|source| ConfigError::Read {
         file: file.clone(),
         source,
     })?;

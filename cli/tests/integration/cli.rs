@@ -604,3 +604,55 @@ fn perception_evaluate_names_a_bad_file_and_refuses_a_linked_report() {
     ]);
     assert!(e.contains("symbolic link"), "{e}");
 }
+
+/// Issue 25's probe: a FIFO at an input path hung these commands in `open`, a link to
+/// /dev/zero was read for a gigabyte, and a 50 MB file was taken. Each loader now reads through
+/// the one checked opener: a regular file within its kind's cap, or a clear refusal at once.
+#[test]
+fn every_loader_refuses_a_fifo_a_device_and_an_oversized_file_at_once() {
+    let dir = scratch("bica-inputs-");
+    let fifo = dir.join("fifo");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let zero = dir.join("zero");
+    std::os::unix::fs::symlink("/dev/zero", &zero).unwrap();
+    let big = dir.join("big");
+    std::fs::write(&big, vec![b'#'; 50 * 1024 * 1024]).unwrap();
+    let out = dir.join("out");
+    let out = out.to_str().unwrap();
+    let commands = |bad: &str| -> Vec<Vec<String>> {
+        [
+            vec!["config", "check", bad],
+            vec!["--config", bad, "config", "show"],
+            vec!["run", "--duration", "1", "--session", bad],
+            vec!["world", "render", "--out", out, "--scene", bad],
+            vec!["motor", "pages", bad],
+            vec!["motor", "play", "1", "--motions", bad],
+        ]
+        .into_iter()
+        .map(|c| c.into_iter().map(str::to_owned).collect())
+        .collect()
+    };
+    for (bad, says) in [
+        (&fifo, "a FIFO"),
+        (&zero, "a character device"),
+        (&big, "larger than"),
+    ] {
+        for args in commands(bad.to_str().unwrap()) {
+            let args: Vec<&str> = args.iter().map(String::as_str).collect();
+            let o = bica_within(&args, LIMIT);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(!o.status.success(), "bica {args:?} took {bad:?}");
+            assert!(
+                err.contains(says) && err.contains(bad.to_str().unwrap()),
+                "bica {args:?}: {err}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

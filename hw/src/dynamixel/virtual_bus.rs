@@ -621,7 +621,13 @@ fn load_eeproms(path: &Path, chain: &mut VirtualChain) -> Result<(), VirtualBusE
         path: path.to_owned(),
         why,
     };
-    let text = match std::fs::read_to_string(path) {
+    let text = match bica_os::fs::read_input_text(
+        path,
+        bica_os::fs::Input {
+            what: "a virtual servos file",
+            max_bytes: 1 * 1024 * 1024,
+        },
+    ) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
         Err(e) => return Err(bad(e.to_string())),

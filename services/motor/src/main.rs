@@ -292,8 +292,14 @@ fn main() -> ExitCode {
             let arm = Arm::of(&robot)?;
             let pointing = match &options.pointing {
                 Some(p) => {
-                    let text = std::fs::read_to_string(p)
-                        .with_context(|| format!("reading {}", p.display()))?;
+                    let text = bica_os::fs::read_input_text(
+                        p,
+                        bica_os::fs::Input {
+                            what: "a pointing models file",
+                            max_bytes: 1 * 1024 * 1024,
+                        },
+                    )
+                    .with_context(|| format!("reading {}", p.display()))?;
                     PointingModels::from_toml(&p.display().to_string(), &text, &arm)?
                 }
                 None => PointingModels::from_toml("embedded pointing.toml", EMBEDDED, &arm)?,

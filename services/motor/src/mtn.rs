@@ -103,7 +103,14 @@ pub struct MotionFile {
 impl MotionFile {
     /// Reads and parses a file.
     pub fn read(path: &std::path::Path) -> Result<Self, MtnError> {
-        let text = std::fs::read_to_string(path).map_err(|source| MtnError::Read {
+        let text = bica_os::fs::read_input_text(
+            path,
+            bica_os::fs::Input {
+                what: "a motion file",
+                max_bytes: 4 * 1024 * 1024,
+            },
+        )
+        .map_err(|source| MtnError::Read {
             path: path.display().to_string(),
             source,
         })?;

@@ -90,8 +90,14 @@ fn load<T>(
     match path {
         None => embedded().with_context(|| format!("the embedded {what}")),
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("reading the {what} {}", p.display()))?;
+            let text = bica_os::fs::read_input_text(
+                p,
+                bica_os::fs::Input {
+                    what: "a models file",
+                    max_bytes: 16 * 1024 * 1024,
+                },
+            )
+            .with_context(|| format!("reading the {what} {}", p.display()))?;
             parse(&p.display().to_string(), &text)
                 .with_context(|| format!("the {what} {}", p.display()))
         }

@@ -262,7 +262,8 @@ pub fn build(setup: &Setup) -> anyhow::Result<Scenario> {
     };
     let out = match (espeak, options.voice_wav) {
         (Some(e), Some(dir)) => {
-            voice::private_dir(&dir).with_context(|| format!("--voice-wav {}", dir.display()))?;
+            bica_os::fs::private_output_dir(&dir)
+                .with_context(|| format!("--voice-wav {}", dir.display()))?;
             Out::Wav(e, dir)
         }
         (None, Some(dir)) => anyhow::bail!(

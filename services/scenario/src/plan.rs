@@ -153,7 +153,14 @@ impl Plan {
 
     /// A plan file, read over the embedded default.
     pub fn from_file(path: &Path) -> Result<Self, PlanError> {
-        let text = std::fs::read_to_string(path).map_err(|error| PlanError::Read {
+        let text = bica_os::fs::read_input_text(
+            path,
+            bica_os::fs::Input {
+                what: "a session plan",
+                max_bytes: 1 * 1024 * 1024,
+            },
+        )
+        .map_err(|error| PlanError::Read {
             path: path.to_owned(),
             error,
         })?;

@@ -108,22 +108,6 @@ struct Words {
     text: FixedStr<96>,
 }
 
-/// Makes `dir` (0700) for the recordings, refusing one another user owns or may enter.
-pub fn private_dir(dir: &Path) -> std::io::Result<()> {
-    use std::os::unix::fs::MetadataExt;
-    bica_os::fs::create_private_dir_all(dir)?;
-    let m = std::fs::symlink_metadata(dir)?;
-    if !m.is_dir() || m.uid() != bica_os::process::effective_uid() || m.mode() & 0o077 != 0 {
-        return Err(std::io::Error::other(format!(
-            "{} must be a directory of yours that no one else may enter (it is mode {:o}, uid              {})",
-            dir.display(),
-            m.mode() & 0o7777,
-            m.uid()
-        )));
-    }
-    Ok(())
-}
-
 /// The loop's end of the voice thread.
 pub struct Voice {
     queue: Arc<ArrayQueue<Words>>,
@@ -266,7 +250,7 @@ mod tests {
         let espeak = find_espeak().expect("espeak-ng on the PATH (`.ci/run` installs it)");
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("voice");
-        private_dir(&dir).unwrap();
+        bica_os::fs::private_output_dir(&dir).unwrap();
         let mut v = Voice::start(Out::Wav(espeak, dir.clone())).unwrap();
         v.say(3, 7, Say::Prompt, prompt(Game::PeekABoo, Gesture::HideFace));
         v.say(3, 7, Say::Correct, feedback(Say::Correct));
@@ -298,13 +282,27 @@ mod tests {
         let open = tmp.path().join("open");
         std::fs::create_dir(&open).unwrap();
         std::fs::set_permissions(&open, std::fs::Permissions::from_mode(0o755)).unwrap();
-        let e = private_dir(&open).unwrap_err().to_string();
+        let e = bica_os::fs::private_output_dir(&open)
+            .unwrap_err()
+            .to_string();
         assert!(
-            e.contains("no one else may enter") && e.contains("755"),
+            e.contains("lets other users in") && e.contains("755"),
             "{e}"
         );
         let link = tmp.path().join("link");
         std::os::unix::fs::symlink(tmp.path().join("elsewhere"), &link).unwrap();
-        assert!(private_dir(&link).is_err(), "a link is not followed");
+        assert!(
+            bica_os::fs::private_output_dir(&link).is_err(),
+            "a link is not followed"
+        );
+        // issue 25's probe: a parent another user may write in lets them swap the directory
+        // for a link (and plant links where the recordings go)
+        let shared = tmp.path().join("shared");
+        std::fs::create_dir(&shared).unwrap();
+        std::fs::set_permissions(&shared, std::fs::Permissions::from_mode(0o777)).unwrap();
+        let e = bica_os::fs::private_output_dir(&shared.join("wav"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("lets other users replace"), "{e}");
     }
 }

@@ -114,8 +114,14 @@ impl Options {
         let mut scene = match &self.scene {
             None => Scene::embedded(),
             Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("reading the scene file {}", path.display()))?;
+                let text = bica_os::fs::read_input_text(
+                    path,
+                    bica_os::fs::Input {
+                        what: "a scene file",
+                        max_bytes: 1 * 1024 * 1024,
+                    },
+                )
+                .with_context(|| format!("reading the scene file {}", path.display()))?;
                 Scene::from_toml(&path.display().to_string(), &text)?
             }
         };

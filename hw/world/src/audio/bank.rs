@@ -98,7 +98,14 @@ impl WordBank {
     /// A bank from a file.
     pub fn from_file(path: &Path) -> Result<WordBank, AudioError> {
         let origin = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|source| AudioError::Io {
+        let bytes = bica_os::fs::read_input(
+            path,
+            bica_os::fs::Input {
+                what: "a word bank",
+                max_bytes: 64 * 1024 * 1024,
+            },
+        )
+        .map_err(|source| AudioError::Io {
             origin: origin.clone(),
             source,
         })?;
