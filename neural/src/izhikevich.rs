@@ -4,7 +4,8 @@
 //!
 //! Populations are stored as structure-of-arrays. Two explicit schemes:
 //! - [`Scheme::Paper`]: the paper's own program at dt = 1 ms: v in two 0.5 ms half-steps, then u
-//!   one full step. Cheap and what the thesis's MATLAB used; the limbic 1 ms loop uses it.
+//!   one full step. Cheap and what the thesis's MATLAB used; the limbic tissue's network uses
+//!   it, at 1 ms whatever the limbic tick.
 //! - [`Scheme::Euler`]: forward Euler at `dt / substeps`, with the reset applied in the sub-step
 //!   where v crosses 30 mV: the accurate reference (e.g. 100 sub-steps = 0.01 ms).
 

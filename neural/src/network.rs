@@ -9,12 +9,21 @@
 //! paper's uniform weights, drawn to 1/256 of their range, and a matrix of 1 MB instead of 4 MB.
 //! The step's cost is reading the rows of the neurons that fired; at a quarter of the size the
 //! matrix stays in the CPU's cache between the 1 ms ticks, where the f32 one kept falling out.
+//!
+//! The network advances in fixed steps of [`STEP_MS`]: the paper's thalamic noise is drawn per
+//! step and a spike's weights act for one step, so another step length would be another
+//! network. A caller on another tick runs it on its own 1 ms grid (several steps in a longer
+//! tick, one every few shorter ones).
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ParamError, check};
 use crate::izhikevich::{IzhikevichParams, Population, Scheme};
 use crate::noise::{self, Rng};
+
+/// The network's step (ms), fixed: the paper's program, whose noise and synaptic input are per
+/// step.
+pub const STEP_MS: f64 = 1.0;
 
 /// Parameters of the network; the defaults are the paper's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -242,13 +251,13 @@ impl IzhikevichNetwork {
         &self.population.v
     }
 
-    /// Ticks run so far.
+    /// Steps run so far.
     pub fn tick(&self) -> u64 {
         self.tick
     }
 
-    /// Advances 1 ms, adding `external[i]` to neuron i's input (an empty slice adds nothing).
-    /// Returns the neurons that fired in this tick. Never allocates.
+    /// Advances one step of [`STEP_MS`], adding `external[i]` to neuron i's input (an empty
+    /// slice adds nothing). Returns the neurons that fired in this step. Never allocates.
     pub fn step(&mut self, external: &[f64]) -> &[u32] {
         let (ne, n) = (self.params.excitatory, self.len());
         self.synaptic.fill(0.0);
@@ -287,7 +296,8 @@ impl IzhikevichNetwork {
         for (c, &e) in self.current.iter_mut().zip(external) {
             *c += e;
         }
-        self.population.step(1.0, &self.current, &mut self.fired);
+        self.population
+            .step(STEP_MS, &self.current, &mut self.fired);
         self.tick += 1;
         &self.fired
     }
