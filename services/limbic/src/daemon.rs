@@ -1,4 +1,5 @@
-//! The `bica-limbic` daemon's logic: the limbic system on the 1 ms loop, fed by percepts, its
+//! The `bica-limbic` daemon's logic: the limbic system on its loop (`daemons.limbic.period_us`,
+//! 1 ms by default; one the system cannot run at is refused at setup), fed by percepts, its
 //! memories saved off the loop after every change.
 //!
 //! Each tick it reads the newest percept without blocking; a new answer number is a new event
@@ -215,7 +216,6 @@ pub struct Limbic {
     started_ns: u64,
     saver: Saver,
     save_every_ticks: u64,
-    dt_ms: f32,
     /// Snapshot sample cells: the planes' per axis, the lines'.
     plane_at: Vec<usize>,
     line_at: Vec<usize>,
@@ -324,7 +324,7 @@ fn fill_state(limbic: &Snapshotter, t: &LimbicTick, s: &mut LimbicState) {
 impl Task for Limbic {
     fn tick(&mut self, tick: &Tick) -> anyhow::Result<()> {
         self.read_percept()?;
-        let t = self.system.step(self.dt_ms);
+        let t = self.system.step(self.system.period_ms());
         if t.decided_now && t.decision.is_some() {
             // the choice taught the basal ganglia the last answer's reward
             self.saver.changed();
@@ -403,11 +403,22 @@ pub fn build(setup: &Setup) -> anyhow::Result<Limbic> {
          (one snapshot grid for both planes)",
         params.basal_ganglia.cells
     );
-    let mut system = LimbicSystem::new(params)?;
-    tracing::info!(model = system.model().name(), "limbic regions built");
+    // the tick's period reaches the regions and their tissue; one they cannot take is refused
+    let mut system = LimbicSystem::with_period(params, setup.daemon.period_us).map_err(|e| {
+        // the error names the embedded configuration's section; a renamed daemon has its own
+        if e.region == "daemons.limbic" && setup.name != "limbic" {
+            anyhow::anyhow!("{e} (here daemons.{}.period_us)", setup.name)
+        } else {
+            e.into()
+        }
+    })?;
+    tracing::info!(
+        model = system.model().name(),
+        period_us = setup.daemon.period_us,
+        "limbic regions built"
+    );
     let path = options.memory.unwrap_or_else(default_memory_path);
     restore(&mut system, &path);
-    let period_ms = setup.daemon.period_us as f32 / 1000.0;
     Ok(Limbic {
         saver: Saver::start(path, system.empty_memories())?,
         percepts: setup.ipc.subscriber(setup.config.stream("percept")?)?,
@@ -420,7 +431,6 @@ pub fn build(setup: &Setup) -> anyhow::Result<Limbic> {
         last_percept_ns: None,
         started_ns: now_ns(),
         save_every_ticks,
-        dt_ms: period_ms,
         plane_at: samples(cells, PLANE_SNAPSHOT),
         line_at: samples(line_cells, LINE_SNAPSHOT),
     })

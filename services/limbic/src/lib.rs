@@ -2,9 +2,9 @@
 //! event into an emotion and a reward, the hippocampus keeps the recent performance and an
 //! episodic memory of it, and the basal ganglia choose the robot's next action from both.
 //!
-//! The model is a pure library (deterministic, no I/O); the `bica-limbic` daemon runs it on the
-//! 1 ms loop, and [`daemon`] is that daemon's logic. [`equations`] holds the thesis's formulas,
-//! each with its guards.
+//! The model is a pure library (deterministic, no I/O); the `bica-limbic` daemon runs it on its
+//! loop (1 ms by default, `daemons.limbic.period_us`), and [`daemon`] is that daemon's logic.
+//! [`equations`] holds the thesis's formulas, each with its guards.
 
 #![forbid(unsafe_code)]
 

@@ -1,5 +1,5 @@
 //! `bica-limbic`: the limbic system (amygdala, hippocampus, basal ganglia and their tissue) on
-//! the 1 ms loop. The logic is [`bica_limbic::daemon`]; this is its wiring.
+//! its loop (1 ms by default). The logic is [`bica_limbic::daemon`]; this is its wiring.
 
 #![forbid(unsafe_code)]
 

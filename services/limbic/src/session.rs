@@ -69,8 +69,10 @@ pub struct SessionReport {
     pub model: ModelKind,
     /// Answers played.
     pub events: usize,
-    /// Ticks run (1 ms each).
+    /// Ticks run, of `tick_ms` each.
     pub ticks: u64,
+    /// The tick's period (ms).
+    pub tick_ms: f32,
     /// Fraction of answers after which the emotion, just before the next one, had the label of
     /// the answer's appraisal.
     pub emotion_agreement: f32,
@@ -111,9 +113,23 @@ pub fn play(params: &LimbicParams, script: &Script) -> Result<SessionReport, Con
 pub fn play_traced(
     params: &LimbicParams,
     script: &Script,
+    trace: impl FnMut(&LimbicTick),
+) -> Result<SessionReport, ConfigError> {
+    play_at(params, script, 1000, trace)
+}
+
+/// [`play_traced`] on ticks of `period_us` (refused as the daemon's configuration would be when
+/// the system cannot run at it). Each answer is followed by the ticks of the script's period
+/// (rounded up to a whole tick).
+pub fn play_at(
+    params: &LimbicParams,
+    script: &Script,
+    period_us: u64,
     mut trace: impl FnMut(&LimbicTick),
 ) -> Result<SessionReport, ConfigError> {
-    let mut system = LimbicSystem::new(params.clone())?;
+    let mut system = LimbicSystem::with_period(params.clone(), period_us)?;
+    let dt = system.period_ms();
+    let ticks = (script.period_ms as u64 * 1000).div_ceil(period_us);
     let (a, bg) = (&params.amygdala, &params.basal_ganglia);
     let (mut agree, mut settle_sum, mut settled, mut peak_err) = (0usize, 0.0f64, 0usize, 0.0f64);
     let (mut recall_agree, mut cost_sum) = (0usize, 0.0f64);
@@ -124,7 +140,7 @@ pub fn play_traced(
             continue;
         }
         taken += 1;
-        let mut t = system.step(1.0);
+        let mut t = system.step(dt);
         // what the answer stood for: its appraisal's label, and the basal ganglia's input
         let (arousal, valence) = (t.amygdala.arousal, t.amygdala.valence);
         let label = a.regions.classify(arousal, valence);
@@ -136,13 +152,13 @@ pub fn play_traced(
             bg.performance_threshold,
         );
         let mut reached = None;
-        for ms in 1..=script.period_ms {
-            if ms > 1 {
-                t = system.step(1.0);
+        for k in 1..=ticks {
+            if k > 1 {
+                t = system.step(dt);
             }
             trace(&t);
             if reached.is_none() && t.amygdala.emotion == label {
-                reached = Some(ms);
+                reached = Some(k as f64 * f64::from(dt));
             }
             if let (true, Some(d)) = (t.decided_now, t.decision) {
                 decisions += 1;
@@ -151,7 +167,7 @@ pub fn play_traced(
             }
         }
         if let Some(ms) = reached {
-            settle_sum += ms as f64;
+            settle_sum += ms;
             settled += 1;
         }
         agree += usize::from(t.amygdala.emotion == label);
@@ -161,7 +177,7 @@ pub fn play_traced(
         recall_agree += usize::from((h.episodic_response - h.performance).abs() <= 0.15);
         cost_sum += f64::from(h.cost);
     }
-    let t = system.step(1.0);
+    let t = system.step(dt);
     let per = |n: usize, of: usize| if of == 0 { 0.0 } else { n as f32 / of as f32 };
     let mean = |sum: f64, of: usize| {
         if of == 0 {
@@ -174,6 +190,7 @@ pub fn play_traced(
         model: system.model(),
         events: taken,
         ticks: t.tick,
+        tick_ms: dt,
         emotion_agreement: per(agree, taken),
         emotion_settle_ms: mean(settle_sum, settled),
         peak_error: mean(peak_err, taken),

@@ -86,6 +86,8 @@ pub struct Event {
 pub struct LimbicTick {
     /// Ticks since start.
     pub tick: u64,
+    /// Simulated time since start (ms), at the end of this tick.
+    pub time_ms: f64,
     /// The amygdala's state.
     pub amygdala: AmygdalaState,
     /// The hippocampus's state.
@@ -107,7 +109,10 @@ pub struct LimbicSystem {
     hippocampus: Hippocampus,
     basal_ganglia: BasalGanglia,
     tissue: Tissue,
+    period_ms: f32,
     tick: u64,
+    /// Simulated time (us), whole: the periods are, and whole numbers add up exactly.
+    time_us: u64,
     events: u64,
     refused: u64,
 }
@@ -117,9 +122,48 @@ fn activity(u: f32) -> f32 {
     1.0 / (1.0 + (-u).exp())
 }
 
+/// The key of the tick period in the system's configuration.
+pub const PERIOD_KEY: &str = "daemons.limbic.period_us";
+
+/// Longest tick (us): the longest tested against 1 ms. The regions' fields take one first-order
+/// step per tick, and their error grows with it (measured to 10 ms in docs/limbic.md).
+pub const MAX_PERIOD_US: u64 = 2000;
+
+/// The tick periods (us) the system runs at: whole fractions of the tissue network's 1 ms step
+/// (it steps every few ticks), and whole milliseconds up to [`MAX_PERIOD_US`] (it steps several
+/// times a tick); at least the configuration's least period, 100 us.
+pub fn allowed_periods_us() -> impl Iterator<Item = u64> {
+    (100..=MAX_PERIOD_US).filter(|&us| 1000 % us == 0 || us % 1000 == 0)
+}
+
+/// Refuses a tick period the system does not run at, by its key, with the allowed values.
+pub fn check_period(period_us: u64) -> Result<(), ConfigError> {
+    if allowed_periods_us().any(|us| us == period_us) {
+        return Ok(());
+    }
+    let allowed: Vec<String> = allowed_periods_us().map(|us| us.to_string()).collect();
+    Err(ConfigError::new(
+        "daemons.limbic",
+        "period_us",
+        format!(
+            "{period_us} us is not a period the limbic system runs at; allowed: {} (the tissue's \
+             spiking network steps every 1 ms, so a tick is a whole fraction or a whole number \
+             of 1 ms; the fields' steps are tested against 1 ms up to {MAX_PERIOD_US} us)",
+            allowed.join(", ")
+        ),
+    ))
+}
+
 impl LimbicSystem {
-    /// The system at rest, with empty memories.
+    /// The system at rest, with empty memories, on the 1 ms tick.
     pub fn new(params: LimbicParams) -> Result<Self, ConfigError> {
+        Self::with_period(params, 1000)
+    }
+
+    /// The system at rest, with empty memories, for ticks of `period_us` (see
+    /// [`check_period`]).
+    pub fn with_period(params: LimbicParams, period_us: u64) -> Result<Self, ConfigError> {
+        check_period(period_us)?;
         params
             .model
             .mass
@@ -130,7 +174,9 @@ impl LimbicSystem {
             hippocampus: Hippocampus::new(params.hippocampus, &params.model)?,
             basal_ganglia: BasalGanglia::new(params.basal_ganglia, &params.model)?,
             tissue: Tissue::new(params.tissue)?,
+            period_ms: period_us as f32 / 1000.0,
             tick: 0,
+            time_us: 0,
             events: 0,
             refused: 0,
         })
@@ -156,21 +202,33 @@ impl LimbicSystem {
         true
     }
 
-    /// Advances everything by one tick of `dt_ms`. Never allocates.
+    /// The tick period the system was built for (ms).
+    pub fn period_ms(&self) -> f32 {
+        self.period_ms
+    }
+
+    /// Advances everything by one tick of `dt_ms`, normally [`Self::period_ms`]: any length
+    /// runs, but only the built period was checked against those the system is tested at.
+    /// Never allocates.
     pub fn step(&mut self, dt_ms: f32) -> LimbicTick {
         self.amygdala.step(dt_ms);
         self.hippocampus.step(dt_ms);
         let decided = self.basal_ganglia.step(dt_ms);
         let (a, h) = (self.amygdala.state(), self.hippocampus.state());
         let bg = self.basal_ganglia.peak_activity();
-        let tissue = self.tissue.step([
-            activity(a.peak_activity),
-            activity(h.peak_activity),
-            activity(bg),
-        ]);
+        let tissue = self.tissue.step(
+            dt_ms,
+            [
+                activity(a.peak_activity),
+                activity(h.peak_activity),
+                activity(bg),
+            ],
+        );
         self.tick += 1;
+        self.time_us += (f64::from(dt_ms) * 1000.0).round().max(0.0) as u64;
         LimbicTick {
             tick: self.tick,
+            time_ms: self.time_us as f64 / 1000.0,
             amygdala: a,
             hippocampus: h,
             bg_peak_activity: bg,
@@ -402,6 +460,37 @@ mod tests {
         let e = LimbicSystem::new(p).unwrap_err().to_string();
         assert!(e.contains("inhibitory"), "{e}");
         std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn a_period_the_system_cannot_run_at_is_refused_by_its_key_with_the_allowed_values() {
+        let allowed: Vec<u64> = allowed_periods_us().collect();
+        assert_eq!(allowed, [100, 125, 200, 250, 500, 1000, 2000]);
+        for us in allowed {
+            let s = LimbicSystem::with_period(LimbicParams::default(), us).unwrap();
+            assert_eq!(s.period_ms(), us as f32 / 1000.0);
+        }
+        for us in [0, 99, 300, 1500, 2500, 3000, 1_000_000] {
+            let e = LimbicSystem::with_period(LimbicParams::default(), us)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains(PERIOD_KEY)
+                    && e.contains(&format!("{us} us"))
+                    && e.contains("allowed: 100, 125, 200, 250, 500, 1000, 2000"),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_tick_counts_simulated_time_in_its_period() {
+        let mut s = LimbicSystem::with_period(LimbicParams::default(), 500).unwrap();
+        let mut t = s.step(s.period_ms());
+        for _ in 1..2001 {
+            t = s.step(s.period_ms());
+        }
+        assert_eq!((t.tick, t.time_ms), (2001, 1000.5));
     }
 
     #[test]

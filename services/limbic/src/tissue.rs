@@ -1,10 +1,15 @@
 //! The neural tissue under the three regions (thesis Fig. 4.12 and 2.5): one Izhikevich network
 //! whose excitatory neurons are split into three groups, one per region, each driven by its
 //! region's activity; and one Jansen-Rit mass per region, its input p raised by the same
-//! activity. Integrated on the same 1 ms tick; exported as firing rates and mean potentials.
+//! activity. Exported as firing rates and mean potentials.
+//!
+//! A tick of any length: the network keeps its own 1 ms grid (its noise and synaptic input are
+//! per 1 ms step), taking as many steps as whole milliseconds have passed, two in a 2 ms tick,
+//! one every other 0.5 ms tick; the masses take sub-steps of at most 1 ms, where their RK4 is
+//! tested.
 
 use bica_neural::jansen_rit::{JansenRit, JansenRitParams};
-use bica_neural::network::{IzhikevichNetwork, NetworkParams};
+use bica_neural::network::{self, IzhikevichNetwork, NetworkParams};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Checks, ConfigError};
@@ -64,8 +69,14 @@ pub struct Tissue {
     group_size: [usize; 3],
     external: Vec<f64>,
     masses: [JansenRit; 3],
+    /// Time (us) passed since the network's last step.
+    network_lag_us: u64,
     state: TissueState,
 }
+
+/// The network's step and the masses' longest sub-step, in microseconds.
+const NETWORK_STEP_US: u64 = (network::STEP_MS * 1000.0) as u64;
+const MASS_STEP_US: u64 = 1000;
 
 impl Tissue {
     /// The tissue at rest.
@@ -107,22 +118,47 @@ impl Tissue {
             group,
             group_size,
             masses,
+            network_lag_us: 0,
             state: TissueState::default(),
             params,
         })
     }
 
-    /// One 1 ms tick, each region at `activity` (0..1, its field's output at the peak). Never
-    /// allocates.
-    pub fn step(&mut self, activity: [f32; 3]) -> TissueState {
+    /// Advances `dt_ms`, each region at `activity` (0..1, its field's output at the peak). A
+    /// non-finite or negative `dt_ms` advances nothing. Never allocates.
+    pub fn step(&mut self, dt_ms: f32, activity: [f32; 3]) -> TissueState {
+        // whole microseconds: the configured periods are, and the network's grid adds up exactly
+        let dt_us = (f64::from(dt_ms) * 1000.0).round().max(0.0) as u64;
         let p = &self.params;
-        for (x, &g) in self.external.iter_mut().zip(&self.group) {
-            *x = if g < 3 {
-                p.drive_current * f64::from(activity[g as usize])
-            } else {
-                0.0
-            };
+        let substeps = dt_us.div_ceil(MASS_STEP_US).max(1);
+        let h_s = dt_us as f64 / substeps as f64 / 1e6;
+        let outputs = self.masses.iter_mut().zip(&mut self.state.mass_mv);
+        for ((mass, out), &a) in outputs.zip(&activity) {
+            mass.set_input(p.mass.p + p.drive_rate * f64::from(a));
+            for _ in 0..substeps {
+                mass.step(h_s, 0.0);
+            }
+            *out = mass.output() as f32;
         }
+        self.network_lag_us += dt_us;
+        if self.network_lag_us >= NETWORK_STEP_US {
+            for (x, &g) in self.external.iter_mut().zip(&self.group) {
+                *x = if g < 3 {
+                    p.drive_current * f64::from(activity[g as usize])
+                } else {
+                    0.0
+                };
+            }
+        }
+        while self.network_lag_us >= NETWORK_STEP_US {
+            self.network_lag_us -= NETWORK_STEP_US;
+            self.network_step();
+        }
+        self.state
+    }
+
+    /// One step of the network, and the rates it updates.
+    fn network_step(&mut self) {
         let fired = self.network.step(&self.external);
         let mut spikes = [0usize; 3];
         for &i in fired {
@@ -131,22 +167,24 @@ impl Tissue {
                 spikes[g as usize] += 1;
             }
         }
-        let k = 1.0 / p.rate_tau_ms;
-        for r in 0..3 {
-            // spikes per neuron in 1 ms, as Hz
-            let now = spikes[r] as f64 * 1000.0 / self.group_size[r] as f64;
-            let rate = f64::from(self.state.rates_hz[r]);
-            self.state.rates_hz[r] = (rate + k * (now - rate)) as f32;
-            let mass = &mut self.masses[r];
-            mass.set_input(p.mass.p + p.drive_rate * f64::from(activity[r]));
-            self.state.mass_mv[r] = mass.step(0.001, 0.0) as f32;
+        let k = network::STEP_MS / self.params.rate_tau_ms;
+        let groups = spikes.iter().zip(&self.group_size);
+        for (rate, (&n, &size)) in self.state.rates_hz.iter_mut().zip(groups) {
+            // spikes per neuron in the step, as Hz
+            let now = n as f64 * 1000.0 / network::STEP_MS / size as f64;
+            let old = f64::from(*rate);
+            *rate = (old + k * (now - old)) as f32;
         }
-        self.state
     }
 
     /// The outputs of the last tick.
     pub fn state(&self) -> TissueState {
         self.state
+    }
+
+    /// Steps the network has taken (one per 1 ms).
+    pub fn network_steps(&self) -> u64 {
+        self.network.tick()
     }
 }
 
@@ -160,7 +198,7 @@ mod tests {
         let mut sum = [0.0f32; 3];
         let mut mass = [(f32::MAX, f32::MIN); 3];
         for tick in 0..2000 {
-            let s = t.step([1.0, 0.0, 0.0]);
+            let s = t.step(1.0, [1.0, 0.0, 0.0]);
             if tick >= 1000 {
                 for r in 0..3 {
                     sum[r] += s.rates_hz[r];
@@ -177,6 +215,52 @@ mod tests {
         // active (p = 220) oscillates in the alpha band; at rest (p = 60) the mass is still
         let swing = mass.map(|(lo, hi)| hi - lo);
         assert!(swing[0] > 2.0 * swing[1], "mass swings {swing:?}");
+    }
+
+    #[test]
+    fn the_network_keeps_its_1_ms_grid_at_every_period() {
+        for period_us in [100u32, 125, 200, 250, 500, 1000, 2000, 3000] {
+            let mut t = Tissue::new(TissueParams::default()).unwrap();
+            let dt = period_us as f32 / 1000.0;
+            for _ in 0..60_000 / period_us {
+                t.step(dt, [0.5; 3]);
+            }
+            assert_eq!(t.network_steps(), 60, "{period_us} us");
+        }
+        // nothing that is not a length of time moves it
+        let mut t = Tissue::new(TissueParams::default()).unwrap();
+        for dt in [0.0, -1.0, f32::NAN] {
+            t.step(dt, [0.5; 3]);
+        }
+        assert_eq!(t.network_steps(), 0);
+        assert_eq!(t.state(), TissueState::default());
+    }
+
+    #[test]
+    fn a_2_ms_tick_is_two_1_ms_ticks_and_half_ms_ticks_follow_them() {
+        // with a held activity, the 2 ms tissue is the 1 ms one at every other tick, exactly
+        let activity = [1.0, 0.0, 0.5];
+        let mut fine = Tissue::new(TissueParams::default()).unwrap();
+        let mut coarse = Tissue::new(TissueParams::default()).unwrap();
+        let mut half = Tissue::new(TissueParams::default()).unwrap();
+        let mut worst_mv = 0.0f32;
+        for ms in 1..=1000 {
+            let f = fine.step(1.0, activity);
+            let h = {
+                half.step(0.5, activity);
+                half.step(0.5, activity)
+            };
+            // the network steps at the same times with the same input; the masses take finer
+            // RK4 steps
+            assert_eq!(h.rates_hz, f.rates_hz, "{ms} ms");
+            for r in 0..3 {
+                worst_mv = worst_mv.max((h.mass_mv[r] - f.mass_mv[r]).abs());
+            }
+            if ms % 2 == 0 {
+                assert_eq!(coarse.step(2.0, activity), f, "{ms} ms");
+            }
+        }
+        assert!(worst_mv < 0.005, "0.5 ms masses off by {worst_mv} mV");
     }
 
     #[test]
