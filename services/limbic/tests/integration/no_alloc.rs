@@ -6,9 +6,6 @@ use bica_alloc_count::allocations;
 use bica_limbic::substrate::{ModelKind, ModelParams};
 use bica_limbic::system::{Event, LimbicParams, LimbicSystem};
 
-#[global_allocator]
-static ALLOC: bica_alloc_count::Counting = bica_alloc_count::Counting;
-
 #[test]
 fn events_and_ticks_do_not_allocate() {
     // (period, events): fewer at the other periods, whose ticks share the 1 ms code but the
