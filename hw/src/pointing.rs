@@ -354,6 +354,7 @@ impl Arm {
 /// The region of targets a network learnt, torso frame (metres): `y_m` for the right arm
 /// (the left's is its mirror).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Region {
     /// Ahead, from .. to.
     pub x_m: [f32; 2],
@@ -374,6 +375,7 @@ impl Region {
 /// The regression network: one hidden layer of [`HIDDEN`] tanh neurons and a linear output
 /// (thesis eq 3.1 with an identity output), on standardised inputs and outputs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Net {
     /// Per input, the training set's mean ...
     pub in_mean: [f32; 3],
@@ -448,6 +450,7 @@ pub struct Posture {
 
 /// The models file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PointingModels {
     /// [`FORMAT`].
     pub format: String,

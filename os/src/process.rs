@@ -3,7 +3,35 @@
 use std::io;
 
 /// The signals bica sends or names, as the kernel numbers them.
-pub use libc::{SIGABRT, SIGCONT, SIGHUP, SIGINT, SIGKILL, SIGPIPE, SIGSEGV, SIGSTOP, SIGTERM};
+pub use libc::{
+    SIGABRT, SIGBUS, SIGCONT, SIGFPE, SIGHUP, SIGILL, SIGINT, SIGKILL, SIGPIPE, SIGQUIT, SIGSEGV,
+    SIGSTOP, SIGSYS, SIGTERM, SIGTRAP, SIGXCPU, SIGXFSZ,
+};
+
+/// A signal's name ("SIGBUS"), for reports of how a process ended; `None` for one bica does not
+/// name (a real-time signal, say).
+pub fn signal_name(sig: i32) -> Option<&'static str> {
+    Some(match sig {
+        SIGABRT => "SIGABRT",
+        SIGBUS => "SIGBUS",
+        SIGCONT => "SIGCONT",
+        SIGFPE => "SIGFPE",
+        SIGHUP => "SIGHUP",
+        SIGILL => "SIGILL",
+        SIGINT => "SIGINT",
+        SIGKILL => "SIGKILL",
+        SIGPIPE => "SIGPIPE",
+        SIGQUIT => "SIGQUIT",
+        SIGSEGV => "SIGSEGV",
+        SIGSTOP => "SIGSTOP",
+        SIGSYS => "SIGSYS",
+        SIGTERM => "SIGTERM",
+        SIGTRAP => "SIGTRAP",
+        SIGXCPU => "SIGXCPU",
+        SIGXFSZ => "SIGXFSZ",
+        _ => return None,
+    })
+}
 
 /// Sends `signal` to process `pid`. A pid of 0 or below (a process group, or every process)
 /// is refused: bica only ever signals one process it knows.

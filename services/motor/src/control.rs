@@ -590,10 +590,14 @@ impl Control {
         {
             self.last_point = Some(p.number);
             self.watchdog.fresh(now);
-            let posture = self
-                .pointing
-                .posture(glam::Vec3::from_array(p.target_m), &self.robot);
+            let target = glam::Vec3::from_array(p.target_m);
+            let posture = self.pointing.posture(target, &self.robot);
             match (posture, Requester::from_id(p.requester)) {
+                // a target that is no place is a bad frame, not a place out of reach
+                _ if !target.is_finite() => {
+                    refused = Some("a pointing request whose target is not a number");
+                    self.points_refused += 1;
+                }
                 (Ok(posture), Some(who)) => {
                     let hold = if p.hold_ms == 0 {
                         POINT_HOLD_MS
@@ -1192,6 +1196,26 @@ mod tests {
             assert_eq!(out.playing, 0);
         }
         assert_eq!(c.points_refused(), 1, "once per request number");
+    }
+
+    /// Issue 25's probe: NaN targets were refused, but not counted among the refused inputs.
+    #[test]
+    fn a_target_that_is_not_a_number_is_a_refused_input() {
+        let mut c = control();
+        let mut said = None;
+        for k in 0..20u64 {
+            let out = c.tick(Inputs {
+                now_ns: (10 + 10 * k) * MS,
+                seen: Some(seen(&STANDING, &(1..=18).collect::<Vec<_>>())),
+                heartbeat: true,
+                point: Some(pt((3, [f32::NAN, 0.0, f32::INFINITY], 0))),
+                ..Inputs::default()
+            });
+            said = said.or(out.refused);
+            assert_eq!(out.playing, 0);
+        }
+        assert_eq!(c.points_refused(), 1, "once per request number");
+        assert!(said.is_some_and(|w| w.contains("not a number")), "{said:?}");
     }
 
     #[test]

@@ -359,25 +359,38 @@ impl Managed {
 fn describe_exit(status: ExitStatus) -> String {
     match (status.code(), status.signal()) {
         (Some(code), _) => format!("exited with status {code}"),
-        (None, Some(sig)) => format!("killed by signal {sig}{}", signal_name(sig)),
+        (None, Some(sig)) => match process::signal_name(sig) {
+            Some(name) => format!("killed by signal {sig} ({name})"),
+            None => format!("killed by signal {sig}"),
+        },
         _ => "ended".to_owned(),
-    }
-}
-
-fn signal_name(sig: i32) -> &'static str {
-    match sig {
-        process::SIGKILL => " (SIGKILL)",
-        process::SIGSEGV => " (SIGSEGV)",
-        process::SIGABRT => " (SIGABRT)",
-        process::SIGTERM => " (SIGTERM)",
-        process::SIGINT => " (SIGINT)",
-        _ => "",
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 25's probe: a daemon that died of SIGBUS (a full /dev/shm) was reported with its
+    /// number only.
+    #[test]
+    fn a_death_by_signal_is_reported_with_the_signals_name() {
+        let bus = ExitStatus::from_raw(process::SIGBUS);
+        assert_eq!(
+            describe_exit(bus),
+            format!("killed by signal {} (SIGBUS)", process::SIGBUS)
+        );
+        let kill = ExitStatus::from_raw(process::SIGKILL);
+        assert!(describe_exit(kill).ends_with("(SIGKILL)"));
+        assert_eq!(
+            describe_exit(ExitStatus::from_raw(3 << 8)),
+            "exited with status 3"
+        );
+        assert_eq!(
+            describe_exit(ExitStatus::from_raw(40)),
+            "killed by signal 40"
+        );
+    }
 
     fn daemon(max_restarts: u32, window_ms: u64) -> Managed {
         let mut c = bica_rt_config::load_default().unwrap();

@@ -69,6 +69,7 @@ pub fn gesture_classes() -> Vec<String> {
 
 /// The file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PeopleModels {
     /// [`FORMAT`].
     pub format: String,
@@ -141,6 +142,25 @@ impl PeopleModels {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 25's probe: the models files took keys they do not have (the configuration, the
+    /// plan and the scene refuse them).
+    #[test]
+    fn a_file_with_a_key_it_does_not_have_is_refused_by_the_key() {
+        // at the top, before any table
+        let text = format!(
+            "colour_gain = 2.0\n{}",
+            PeopleModels::embedded().unwrap().to_toml()
+        );
+        let e = PeopleModels::from_toml("mine.toml", &text)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unknown field") && e.contains("colour_gain"),
+            "{e}"
+        );
+        assert!(e.starts_with("mine.toml"), "{e}");
+    }
 
     #[test]
     fn the_embedded_networks_load_and_a_damaged_file_is_refused_by_name() {

@@ -19,6 +19,7 @@ pub const MAX_CLASSES: usize = 16;
 
 /// A trained network.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Mlp {
     /// Per input: the training set's mean ...
     pub mean: Vec<f32>,

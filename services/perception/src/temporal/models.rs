@@ -27,6 +27,7 @@ pub const SHAPE_FEATURES: [&str; 6] = ["dx_m", "dy_m", "ratio", "fill", "height_
 
 /// One network with what it reads and names.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Classifier {
     /// Its inputs' names, in order.
     pub features: Vec<String>,
@@ -80,6 +81,7 @@ impl Classifier {
 
 /// The models file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Models {
     /// [`FORMAT`].
     pub format: String,
@@ -261,6 +263,25 @@ impl Models {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 25's probe: the models files took keys they do not have (the configuration, the
+    /// plan and the scene refuse them).
+    #[test]
+    fn a_file_with_a_key_it_does_not_have_is_refused_by_the_key() {
+        // at the top, before any table
+        let text = format!(
+            "colour_gain = 2.0\n{}",
+            Models::embedded().unwrap().to_toml()
+        );
+        let e = Models::from_toml("mine.toml", &text)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unknown field") && e.contains("colour_gain"),
+            "{e}"
+        );
+        assert!(e.starts_with("mine.toml"), "{e}");
+    }
 
     #[test]
     fn the_embedded_models_load() {
