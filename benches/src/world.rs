@@ -130,7 +130,7 @@ pub fn run(config_file: Option<&std::path::Path>, args: &WorldArgs) -> anyhow::R
             p,
             bica_os::fs::Input {
                 what: "a configuration",
-                max_bytes: 1 * 1024 * 1024,
+                max_bytes: 1024 * 1024,
             },
         )
         .with_context(|| format!("reading {}", p.display()))?,

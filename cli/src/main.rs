@@ -263,10 +263,20 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Config {
             command: ConfigCommand::Check { file },
         } => match bica_rt_config::load(&file) {
-            Ok(_) => {
-                outln!("{}: ok", file.display())?;
-                Ok(ExitCode::SUCCESS)
-            }
+            // the IPC root as `bica run` would check it (nothing is made)
+            Ok(c) => match bica_runtime::ipc::check_private_root(&c.ipc.root) {
+                Ok(()) => {
+                    outln!("{}: ok", file.display())?;
+                    Ok(ExitCode::SUCCESS)
+                }
+                Err(e) => {
+                    eprintln!(
+                        "{}: invalid configuration:\n  - ipc.root: {e}",
+                        file.display()
+                    );
+                    Ok(ExitCode::FAILURE)
+                }
+            },
             Err(e) => {
                 eprintln!("{e}");
                 Ok(ExitCode::FAILURE)

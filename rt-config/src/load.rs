@@ -21,7 +21,7 @@ pub fn load(path: &Path) -> Result<SystemConfig, ConfigError> {
         path,
         bica_os::fs::Input {
             what: "a configuration",
-            max_bytes: 1 * 1024 * 1024,
+            max_bytes: 1024 * 1024,
         },
     )
     .map_err(|source| ConfigError::Read {

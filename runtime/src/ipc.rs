@@ -132,6 +132,17 @@ pub fn iceoryx_config(ipc: &IpcConfig) -> Result<iceoryx2::config::Config, IpcEr
 /// group or others can enter (bica's files inside it would be theirs to open), and a root below a
 /// directory another user could rename it out of.
 pub fn ensure_private_root(root: &str) -> Result<(), IpcError> {
+    private_root(root, true)
+}
+
+/// What [`ensure_private_root`] would refuse of `root`, without making anything: a root that
+/// does not exist yet passes (it is created private when the system starts), so `bica config
+/// check` refuses exactly what `bica run` would.
+pub fn check_private_root(root: &str) -> Result<(), IpcError> {
+    private_root(root, false)
+}
+
+fn private_root(root: &str, create: bool) -> Result<(), IpcError> {
     use std::os::unix::fs::{DirBuilderExt, MetadataExt, PermissionsExt};
     let unsafe_root = |problem: String| IpcError::UnsafeRoot {
         root: root.to_owned(),
@@ -168,6 +179,7 @@ pub fn ensure_private_root(root: &str) -> Result<(), IpcError> {
     }
     let meta = match std::fs::symlink_metadata(path) {
         Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound && !create => return Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             std::fs::DirBuilder::new()
                 .recursive(true)

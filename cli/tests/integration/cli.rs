@@ -656,3 +656,40 @@ fn every_loader_refuses_a_fifo_a_device_and_an_oversized_file_at_once() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Issue 25's probe: `config check` said ok to an `ipc.root` that `bica run` refuses.
+#[test]
+fn config_check_refuses_the_ipc_root_that_run_refuses() {
+    let dir = scratch("bica-root-");
+    let file = dir.join("shared-root.toml");
+    std::fs::write(&file, "[ipc]\nroot = \"/tmp/\"\n").unwrap();
+    let check = bica(&["config", "check", file.to_str().unwrap()]);
+    let said = String::from_utf8_lossy(&check.stderr);
+    assert!(!check.status.success(), "{said}");
+    assert!(
+        said.contains("ipc.root") && said.contains("/tmp/"),
+        "{said}"
+    );
+    // and run refuses it for the same reason, before anything starts
+    let run = bica_within(
+        &["--config", file.to_str().unwrap(), "run", "--duration", "1"],
+        LIMIT,
+    );
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr).contains("/tmp/"));
+    // a root that does not exist yet is fine: run makes it private
+    let fresh = dir.join("fresh-root.toml");
+    std::fs::write(
+        &fresh,
+        format!("[ipc]\nroot = \"{}/ipc/\"\n", dir.display()),
+    )
+    .unwrap();
+    let check = bica(&["config", "check", fresh.to_str().unwrap()]);
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+    assert!(!dir.join("ipc").exists(), "a check makes nothing");
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -625,7 +625,7 @@ fn load_eeproms(path: &Path, chain: &mut VirtualChain) -> Result<(), VirtualBusE
         path,
         bica_os::fs::Input {
             what: "a virtual servos file",
-            max_bytes: 1 * 1024 * 1024,
+            max_bytes: 1024 * 1024,
         },
     ) {
         Ok(t) => t,

@@ -367,26 +367,34 @@ impl Drop for Limbic {
     }
 }
 
-/// Loads the memories into `system`; a file that cannot be used is reported and set aside.
-fn restore(system: &mut LimbicSystem, path: &Path) {
+/// Loads the memories into `system`. A damaged file of ours, or one made for other parameters,
+/// is reported and set aside, and the daemon starts empty. It does not start when the file is
+/// not its to take (another user's, or no regular file: see [`memory::load`]), nor when a file
+/// it cannot use cannot be set aside either: the next save would replace memories it never
+/// read.
+fn restore(system: &mut LimbicSystem, path: &Path) -> anyhow::Result<()> {
     let refused = match memory::load(path) {
         Ok(None) => {
             tracing::info!(path = %path.display(), "no saved memories: starting empty");
-            return;
+            return Ok(());
         }
         Ok(Some(m)) => match system.restore(&m, path) {
             Ok(()) => {
                 tracing::info!(path = %path.display(), "memories loaded");
-                return;
+                return Ok(());
             }
             Err(e) => e,
         },
+        Err(e @ (memory::MemoryError::Untrusted { .. } | memory::MemoryError::Io { .. })) => {
+            return Err(anyhow::Error::new(e).context("--memory"));
+        }
         Err(e) => e,
     };
-    match memory::set_aside(path) {
-        Ok(to) => tracing::warn!("{refused}; set aside as {}, starting empty", to.display()),
-        Err(e) => tracing::warn!("{refused}; could not set it aside ({e}), starting empty"),
-    }
+    let to = memory::set_aside(path).with_context(|| {
+        format!("{refused}; it could not be set aside, so it is kept and the daemon stops")
+    })?;
+    tracing::warn!("{refused}; set aside as {}, starting empty", to.display());
+    Ok(())
 }
 
 /// Builds the task from the daemon's setup (on the loop thread).
@@ -418,7 +426,7 @@ pub fn build(setup: &Setup) -> anyhow::Result<Limbic> {
         "limbic regions built"
     );
     let path = options.memory.unwrap_or_else(default_memory_path);
-    restore(&mut system, &path);
+    restore(&mut system, &path)?;
     Ok(Limbic {
         saver: Saver::start(path, system.empty_memories())?,
         percepts: setup.ipc.subscriber(setup.config.stream("percept")?)?,
@@ -453,6 +461,28 @@ mod tests {
         );
         let e = save_every_ticks(u64::MAX, 1000).unwrap_err().to_string();
         assert!(e.contains(&u64::MAX.to_string()), "{e}");
+    }
+
+    /// A memory path the daemon may not take stops it before anything is saved: no `.tmp`
+    /// beside a directory at the path, nothing replaced.
+    #[test]
+    fn a_memory_path_that_is_no_file_of_ours_stops_the_daemon() {
+        let d = dir("untrusted");
+        let at = d.join("limbic.mem");
+        std::fs::create_dir(&at).unwrap();
+        let mut system = LimbicSystem::new(LimbicParams::default()).unwrap();
+        let e = format!("{:#}", restore(&mut system, &at).unwrap_err());
+        assert!(e.contains("--memory") && e.contains("a directory"), "{e}");
+        let left: Vec<_> = std::fs::read_dir(&d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, ["limbic.mem"], "nothing beside it");
+        // a damaged file of ours is set aside, and the daemon starts empty
+        let f = d.join("damaged.mem");
+        bica_os::fs::write_private_atomically(&f, b"not memories").unwrap();
+        restore(&mut system, &f).unwrap();
+        assert!(!f.exists());
     }
 
     fn dir(name: &str) -> PathBuf {

@@ -52,6 +52,15 @@ pub enum MemoryError {
         /// What is wrong.
         why: String,
     },
+    /// A file bica must not take as its memories, nor replace: another user's, one others may
+    /// change, one in a directory others may change, or no regular file at all.
+    #[error("memory file {path}: {source}")]
+    Untrusted {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        source: std::io::Error,
+    },
     /// A sound file made for other parameters.
     #[error("memory file {path} does not fit the configuration: {why}")]
     Mismatch {
@@ -201,16 +210,29 @@ pub fn save(path: &Path, memories: &Memories) -> Result<(), MemoryError> {
     })
 }
 
-/// The memories in `path`; `Ok(None)` when there is no file yet.
+/// The largest memory file bica reads (the default configuration's is about 60 kB).
+const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
+
+/// The memories in `path`; `Ok(None)` when there is no file yet. Only this user's own state is
+/// read: a file another user owns or may change, in a directory others may change, or that is
+/// no regular file, is [`MemoryError::Untrusted`] (never loaded, and never to be replaced).
 pub fn load(path: &Path) -> Result<Option<Memories>, MemoryError> {
-    match fs::read(path) {
-        Ok(bytes) => Memories::decode(&bytes, path).map(Some),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(source) => Err(MemoryError::Io {
-            path: path.to_owned(),
-            source,
-        }),
+    let untrusted = |source| MemoryError::Untrusted {
+        path: path.to_owned(),
+        source,
+    };
+    match fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => return Err(untrusted(source)),
+        Ok(_) => {}
     }
+    bica_os::fs::check_own_state(path).map_err(untrusted)?;
+    let input = bica_os::fs::Input {
+        what: "a memory file",
+        max_bytes: MAX_FILE_BYTES,
+    };
+    let bytes = bica_os::fs::read_input(path, input).map_err(untrusted)?;
+    Memories::decode(&bytes, path).map(Some)
 }
 
 /// Moves a refused file out of the way (`<path>.rejected-<unix seconds>`, with `-2`, `-3`, ...
@@ -395,5 +417,44 @@ mod tests {
         assert_ne!(moved[1], moved[2]);
         assert_ne!(moved[0], moved[2]);
         fs::remove_dir_all(d).unwrap();
+    }
+
+    /// Issue 25's probe: memories were loaded from a file another user owns (crafted values,
+    /// a valid CRC); a directory at the path was "starting empty", then left a `.tmp` behind.
+    #[test]
+    fn only_this_users_own_memory_file_is_loaded() {
+        use std::os::unix::fs::PermissionsExt;
+        let d = tempfile::tempdir().unwrap();
+        std::fs::set_permissions(d.path(), std::fs::Permissions::from_mode(0o700)).unwrap();
+        let path = d.path().join("limbic.mem");
+        save(&path, &sample()).unwrap();
+        assert_eq!(load(&path).unwrap(), Some(sample()));
+        let untrusted = |e: MemoryError| match e {
+            MemoryError::Untrusted { source, .. } => source.to_string(),
+            other => panic!("{other}"),
+        };
+        // others may change it
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o666)).unwrap();
+        let why = untrusted(load(&path).unwrap_err());
+        assert!(why.contains("other users may change it"), "{why}");
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o600)).unwrap();
+        // in a directory others may change
+        std::fs::set_permissions(d.path(), std::fs::Permissions::from_mode(0o777)).unwrap();
+        let why = untrusted(load(&path).unwrap_err());
+        assert!(why.contains("its directory"), "{why}");
+        std::fs::set_permissions(d.path(), std::fs::Permissions::from_mode(0o700)).unwrap();
+        // another user's, 0644 as the probe left it
+        if bica_os::process::effective_uid() == 0 {
+            std::os::unix::fs::chown(&path, Some(65534), Some(65534)).unwrap();
+            std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o644)).unwrap();
+            let why = untrusted(load(&path).unwrap_err());
+            assert!(why.contains("owned by uid 65534"), "{why}");
+        }
+        // a directory where the file should be
+        let there = d.path().join("dir.mem");
+        std::fs::create_dir(&there).unwrap();
+        std::fs::set_permissions(&there, std::fs::Permissions::from_mode(0o700)).unwrap();
+        let why = untrusted(load(&there).unwrap_err());
+        assert!(why.contains("a directory, not a memory file"), "{why}");
     }
 }

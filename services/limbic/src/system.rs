@@ -57,10 +57,15 @@ impl LimbicParams {
     /// every unknown key is refused by its path. The values are checked when the system is
     /// built.
     pub fn from_file(path: &std::path::Path) -> Result<Self, ParamsFileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ParamsFileError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
+        let input = bica_os::fs::Input {
+            what: "a parameters file",
+            max_bytes: 1024 * 1024,
+        };
+        let text =
+            bica_os::fs::read_input_text(path, input).map_err(|source| ParamsFileError::Read {
+                path: path.to_owned(),
+                source,
+            })?;
         let parse = |why: String| ParamsFileError::Parse {
             path: path.to_owned(),
             why,

@@ -296,7 +296,7 @@ fn main() -> ExitCode {
                         p,
                         bica_os::fs::Input {
                             what: "a pointing models file",
-                            max_bytes: 1 * 1024 * 1024,
+                            max_bytes: 1024 * 1024,
                         },
                     )
                     .with_context(|| format!("reading {}", p.display()))?;

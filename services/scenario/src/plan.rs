@@ -157,7 +157,7 @@ impl Plan {
             path,
             bica_os::fs::Input {
                 what: "a session plan",
-                max_bytes: 1 * 1024 * 1024,
+                max_bytes: 1024 * 1024,
             },
         )
         .map_err(|error| PlanError::Read {

@@ -118,7 +118,7 @@ impl Options {
                     path,
                     bica_os::fs::Input {
                         what: "a scene file",
-                        max_bytes: 1 * 1024 * 1024,
+                        max_bytes: 1024 * 1024,
                     },
                 )
                 .with_context(|| format!("reading the scene file {}", path.display()))?;
