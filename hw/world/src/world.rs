@@ -125,6 +125,16 @@ impl PhysicsSide {
         }
     }
 
+    /// Steps the robot as it is held for `seconds` of simulated time: placed on the floor, it
+    /// comes to rest before anything reads its servos or sees it through the camera (a real
+    /// robot is set down before it is switched on), however late a loaded machine runs the loop.
+    pub fn settle(&mut self, seconds: f32) {
+        let steps = (seconds / self.dt_s()).ceil().max(0.0) as u32;
+        for _ in 0..steps {
+            self.step();
+        }
+    }
+
     /// The servos' latest commands (index = ID - 1).
     pub fn commands_mut(&mut self) -> &mut [MotorCommand; SERVOS] {
         &mut self.commands

@@ -250,6 +250,10 @@ impl Drop for PhysicsTask {
 
 /// Builds the world: the bus (its thread off the loop), the body, and the camera thread with
 /// its own iceoryx2 node. `period_ns` is the physics loop's period; the body steps as many
+/// Simulated seconds the robot is left to come to rest before the world starts: it lands in
+/// about a quarter of a second (hw/world's `settle` test).
+const SETTLE_S: f32 = 0.5;
+
 /// times per period as its own step fits.
 pub fn build(
     config: &SystemConfig,
@@ -260,6 +264,9 @@ pub fn build(
     let scene = options.scene()?;
     let mut physics = PhysicsSide::new(&scene).context("building the robot's body")?;
     physics.hold_until_torque(&start_positions(&scene.robot.start_pose));
+    // set down and at rest before the bus and the camera start: under load, the loop's first
+    // ticks could otherwise show the motor daemon and the camera a robot still landing
+    physics.settle(SETTLE_S);
     let dt_ns = (f64::from(physics.dt_s()) * 1e9).round() as u64;
     anyhow::ensure!(
         dt_ns > 0 && period_ns.is_multiple_of(dt_ns),
@@ -287,6 +294,8 @@ pub fn build(
     let port = bus.path().display().to_string();
 
     let exchange = Arc::new(Exchange::new(scene.robot.kinect_tilt_deg));
+    // the camera's first view is the settled robot's
+    exchange.views.force_push(physics.view());
     let (ready_tx, ready_rx) = std::sync::mpsc::sync_channel::<Result<(), String>>(1);
     let camera = {
         let (config, name, exchange, threads) = (

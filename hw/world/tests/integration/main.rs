@@ -12,5 +12,6 @@ mod audio;
 mod audio_no_alloc;
 mod people_no_alloc;
 mod render_alloc;
+mod settle;
 mod world;
 mod world_alloc;
