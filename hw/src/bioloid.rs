@@ -44,12 +44,12 @@ pub const EMBEDDED_URDF: &str = include_str!("../robot/bioloid-type-a.urdf");
 #[derive(Debug, thiserror::Error)]
 pub enum DescriptionError {
     /// It could not be read.
-    #[error("robot description {path}: {source}")]
+    #[error("robot description {path}: {error}")]
     Read {
         /// The file.
         path: String,
         /// What the system said.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// It is not a URDF.
     #[error("robot description {path}: not a URDF: {why}")]
@@ -135,7 +135,7 @@ impl Bioloid {
         )
         .map_err(|source| DescriptionError::Read {
             path: path.display().to_string(),
-            source,
+            error: source,
         })?;
         Self::from_urdf(&path.display().to_string(), &text)
     }

@@ -27,12 +27,12 @@ impl fmt::Display for Problem {
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("{file}: cannot read the configuration: {source}")]
+    #[error("{file}: cannot read the configuration: {error}")]
     Read {
         /// The file.
         file: String,
         /// The I/O error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The file is not valid TOML.
     #[error("{file}: not valid TOML: {message}")]

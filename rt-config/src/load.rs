@@ -26,7 +26,7 @@ pub fn load(path: &Path) -> Result<SystemConfig, ConfigError> {
     )
     .map_err(|source| ConfigError::Read {
         file: file.clone(),
-        source,
+        error: source,
     })?;
     load_str(&file, &text)
 }

@@ -693,3 +693,17 @@ fn config_check_refuses_the_ipc_root_that_run_refuses() {
     assert!(!dir.join("ipc").exists(), "a check makes nothing");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Issue 25's probe: a motion file's error repeated its cause.
+#[test]
+fn a_missing_motion_file_is_named_with_its_cause_once() {
+    let o = bica(&["motor", "pages", "/nonexistent/bica/poses.mtn"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+    assert_eq!(
+        err.matches("/nonexistent/bica/poses.mtn").count(),
+        1,
+        "{err}"
+    );
+}

@@ -36,12 +36,12 @@ pub enum BusError {
         why: String,
     },
     /// Reading or writing the port failed (an unplugged adapter ends up here).
-    #[error("serial port {port}: {source}")]
+    #[error("serial port {port}: {error}")]
     Io {
         /// The port.
         port: String,
         /// What the system said.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// No good reply within the wire's time, after every retry.
     #[error(
@@ -262,7 +262,7 @@ impl Bus {
         self.counters.io_errors += 1;
         BusError::Io {
             port: self.name.clone(),
-            source,
+            error: source,
         }
     }
 

@@ -37,12 +37,12 @@ pub struct Memories {
 #[derive(Debug, Error)]
 pub enum MemoryError {
     /// Reading or writing failed.
-    #[error("memory file {path}: {source}")]
+    #[error("memory file {path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
         /// What the system said.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The bytes are not a memory file, or are damaged.
     #[error("memory file {path} is corrupt: {why}")]
@@ -54,12 +54,12 @@ pub enum MemoryError {
     },
     /// A file bica must not take as its memories, nor replace: another user's, one others may
     /// change, one in a directory others may change, or no regular file at all.
-    #[error("memory file {path}: {source}")]
+    #[error("memory file {path}: {error}")]
     Untrusted {
         /// The file.
         path: PathBuf,
         /// What is wrong.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A sound file made for other parameters.
     #[error("memory file {path} does not fit the configuration: {why}")]
@@ -205,7 +205,7 @@ pub fn save(path: &Path, memories: &Memories) -> Result<(), MemoryError> {
     bica_os::fs::write_private_atomically(path, &memories.encode()).map_err(|source| {
         MemoryError::Io {
             path: path.to_owned(),
-            source,
+            error: source,
         }
     })
 }
@@ -219,7 +219,7 @@ const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
 pub fn load(path: &Path) -> Result<Option<Memories>, MemoryError> {
     let untrusted = |source| MemoryError::Untrusted {
         path: path.to_owned(),
-        source,
+        error: source,
     };
     match fs::symlink_metadata(path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
@@ -246,7 +246,7 @@ pub fn set_aside(path: &Path) -> Result<PathBuf, MemoryError> {
     const TRIES: u32 = 1000;
     let io = |source| MemoryError::Io {
         path: path.to_owned(),
-        source,
+        error: source,
     };
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -430,7 +430,7 @@ mod tests {
         save(&path, &sample()).unwrap();
         assert_eq!(load(&path).unwrap(), Some(sample()));
         let untrusted = |e: MemoryError| match e {
-            MemoryError::Untrusted { source, .. } => source.to_string(),
+            MemoryError::Untrusted { error, .. } => error.to_string(),
             other => panic!("{other}"),
         };
         // others may change it

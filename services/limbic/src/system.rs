@@ -35,12 +35,12 @@ pub struct LimbicParams {
 #[derive(Debug, thiserror::Error)]
 pub enum ParamsFileError {
     /// It could not be read.
-    #[error("limbic parameters {path}: {source}")]
+    #[error("limbic parameters {path}: {error}")]
     Read {
         /// The file.
         path: std::path::PathBuf,
         /// What the system said.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// It is not TOML, or holds an unknown key or a value of the wrong type.
     #[error("limbic parameters {path}: {why}")]
@@ -64,7 +64,7 @@ impl LimbicParams {
         let text =
             bica_os::fs::read_input_text(path, input).map_err(|source| ParamsFileError::Read {
                 path: path.to_owned(),
-                source,
+                error: source,
             })?;
         let parse = |why: String| ParamsFileError::Parse {
             path: path.to_owned(),

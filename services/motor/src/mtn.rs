@@ -37,12 +37,12 @@ pub const MAX_SPEED_RATE: f64 = 8.0;
 #[derive(Debug, thiserror::Error)]
 pub enum MtnError {
     /// It could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Read {
         /// The file.
         path: String,
         /// What the system said.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A line is not what its key needs.
     #[error("{file}:{line}: {why}")]
@@ -112,7 +112,7 @@ impl MotionFile {
         )
         .map_err(|source| MtnError::Read {
             path: path.display().to_string(),
-            source,
+            error: source,
         })?;
         Self::parse(&path.display().to_string(), &text)
     }

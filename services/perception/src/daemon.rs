@@ -98,8 +98,8 @@ fn load<T>(
                 },
             )
             .with_context(|| format!("reading the {what} {}", p.display()))?;
-            parse(&p.display().to_string(), &text)
-                .with_context(|| format!("the {what} {}", p.display()))
+            // the parser's errors begin with the file's name
+            parse(&p.display().to_string(), &text).with_context(|| format!("the {what}"))
         }
     }
 }
@@ -130,4 +130,49 @@ pub fn build(setup: &Setup) -> anyhow::Result<Perception> {
         request: TaskRequest::none(),
         last_seq: None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 25's probe: a models file's errors named its path twice, and a FIFO hung the
+    /// daemon before it could take SIGINT.
+    #[test]
+    fn a_bad_models_file_is_named_once_and_a_fifo_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let bad = dir.path().join("models.toml");
+        std::fs::write(&bad, "format = \"bica-objects\"\nversion = 9999\n").unwrap();
+        let e = format!(
+            "{:#}",
+            load(
+                Some(&bad),
+                "object models",
+                Models::embedded,
+                Models::from_toml
+            )
+            .unwrap_err()
+        );
+        let name = bad.display().to_string();
+        assert_eq!(e.matches(&name).count(), 1, "{e}");
+        let fifo = dir.path().join("fifo");
+        assert!(
+            std::process::Command::new("mkfifo")
+                .arg(&fifo)
+                .status()
+                .unwrap()
+                .success()
+        );
+        let e = format!(
+            "{:#}",
+            load(
+                Some(&fifo),
+                "people models",
+                PeopleModels::embedded,
+                PeopleModels::from_toml
+            )
+            .unwrap_err()
+        );
+        assert!(e.contains("a FIFO"), "{e}");
+    }
 }

@@ -107,7 +107,7 @@ impl WordBank {
         )
         .map_err(|source| AudioError::Io {
             origin: origin.clone(),
-            source,
+            error: source,
         })?;
         Self::from_bytes(&origin, &bytes)
     }

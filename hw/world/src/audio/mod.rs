@@ -37,12 +37,12 @@ pub const MAX_WORD_SAMPLES: usize = 2 * RATE_HZ as usize;
 #[derive(Debug, thiserror::Error)]
 pub enum AudioError {
     /// The bank's file could not be read.
-    #[error("word bank {origin}: {source}")]
+    #[error("word bank {origin}: {error}")]
     Io {
         /// The file.
         origin: String,
         /// Why.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// It does not start as a word bank does.
     #[error("word bank {origin}: not a word bank (its first 8 bytes are not \"BICAWORD\")")]

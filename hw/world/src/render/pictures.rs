@@ -30,12 +30,12 @@ pub enum PictureError {
         got: usize,
     },
     /// The file could not be created or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Something other than a regular file is at the path (a link, a directory, a device).
     #[error("{path}: not a regular file; refusing to write through it")]
@@ -309,7 +309,7 @@ fn check_size(got: usize, width: usize, height: usize, per: usize) -> Result<(),
 fn open_private(path: &Path) -> Result<std::fs::File, PictureError> {
     let io = |source| PictureError::Io {
         path: path.to_owned(),
-        source,
+        error: source,
     };
     let not_a_file = || PictureError::NotAFile {
         path: path.to_owned(),
@@ -362,7 +362,7 @@ fn write_png(path: &Path, rgb: &[u8], w: usize, h: usize) -> Result<(), PictureE
     writer.finish().map_err(encode)?;
     out.flush().map_err(|source| PictureError::Io {
         path: path.to_owned(),
-        source,
+        error: source,
     })
 }
 
