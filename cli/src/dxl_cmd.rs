@@ -194,8 +194,10 @@ pub fn run_sim(command: SimCommand) -> anyhow::Result<()> {
     );
     let eeprom = eeprom.unwrap_or_else(default_eeprom_path);
     if let Some(dir) = eeprom.parent().filter(|d| !d.as_os_str().is_empty()) {
-        bica_os::fs::private_output_dir(dir)
-            .with_context(|| format!("--eeprom {}", dir.display()))?;
+        // the file is written 0600 and atomically; its directory, made 0700 if missing, may
+        // be the caller's own 0755 one
+        bica_os::fs::create_private_dir_all(dir)
+            .with_context(|| format!("creating {}", dir.display()))?;
     }
     let stop = stop_flag()?;
     let bus = VirtualBus::start(VirtualBusConfig {
