@@ -395,6 +395,14 @@ fn every_game_gesture_is_demonstrated_on_request_and_feedback_waits_for_it() {
         .unwrap();
     let scenario = Requester::Scenario.id() as u8 + 1;
     let mut last = None;
+    // `start` read the states up to its last one: wait for the next (a CI run found none
+    // there yet when it looked at once)
+    wait_until("a servo state after the start", SOON, || {
+        while let Some(s) = states.receive().unwrap() {
+            last = Some(*s.payload());
+        }
+        last.is_some()
+    });
     let mut newest = |states: &mut bica_runtime::FrameSubscriber<ServoStates>| {
         while let Some(s) = states.receive().unwrap() {
             last = Some(*s.payload());
